@@ -1,0 +1,1 @@
+"""Quaternion and transform kernels (NumPy, vectorised over leading axes)."""
