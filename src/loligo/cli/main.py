@@ -6,6 +6,7 @@ import sys
 
 import typer
 from rich.console import Console
+from rich.text import Text
 
 from loligo import __version__
 from loligo.cli.apps import app
@@ -38,5 +39,6 @@ def main() -> None:
     try:
         app()
     except LoligoError as exc:
-        Console(stderr=True).print(f"[bold red]error:[/] {exc}", highlight=False, markup=True, soft_wrap=True)
+        # A Text, not markup: messages quote file content such as "[" that rich would parse.
+        Console(stderr=True).print(Text.assemble(("error: ", "bold red"), str(exc)), highlight=False, soft_wrap=True)
         sys.exit(2)
