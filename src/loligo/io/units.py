@@ -1,0 +1,46 @@
+"""Length units: a file's unit as metres per file unit."""
+
+from __future__ import annotations
+
+from loligo.errors import FormatError
+
+NAMED_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "dm": 0.1, "in": 0.0254, "ft": 0.3048}
+
+
+def parse_unit(text: str | float) -> float:
+    """Metres per file unit from a name (``m cm mm dm in ft``) or a positive number (``0.056444``)."""
+    if isinstance(text, int | float):
+        value = float(text)
+    else:
+        key = text.strip().lower()
+        if key in NAMED_UNITS:
+            return NAMED_UNITS[key]
+        try:
+            value = float(key)
+        except ValueError:
+            raise FormatError(
+                f"unknown unit {text!r}: expected one of {', '.join(NAMED_UNITS)} or metres per unit (e.g. 0.056444)"
+            ) from None
+    if not (value > 0.0 and value != float("inf")):
+        raise FormatError(f"unit must be a positive number of metres, not {text!r}")
+    return value
+
+
+def parse_length(text: str | float, default_unit: str = "m") -> float:
+    """A length in metres from ``"3cm"``, ``"0.01 cm"``, ``"1mm"`` or a bare number in ``default_unit``."""
+    if isinstance(text, int | float):
+        return float(text) * NAMED_UNITS[default_unit]
+    s = text.strip().lower()
+    for name in sorted(NAMED_UNITS, key=len, reverse=True):
+        if s.endswith(name) and s[: -len(name)].strip():
+            number, unit = s[: -len(name)].strip(), NAMED_UNITS[name]
+            break
+    else:
+        number, unit = s, NAMED_UNITS[default_unit]
+    try:
+        value = float(number)
+    except ValueError:
+        raise FormatError(f"cannot read length {text!r}: expected a number with a unit, like 3cm or 0.1mm") from None
+    if not (value >= 0.0 and value != float("inf")):
+        raise FormatError(f"length must be a non-negative number, not {text!r}")
+    return value * unit
