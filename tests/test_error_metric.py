@@ -37,7 +37,7 @@ def _random_clip(rng: np.random.Generator, samples: int, parents: list[int], sca
 def test_identical_clips_have_zero_error() -> None:
     clip = _random_clip(np.random.default_rng(0), 40, [-1, 0, 1, 1, 3])
     report = measure_error(clip, clip, local=True)
-    assert report.max_error == 0.0 and report.mean_error == 0.0 and report.p99_error == 0.0
+    assert report.max == 0.0 and report.mean == 0.0 and report.p99 == 0.0
     assert np.all(report.local.rotation < 1e-12) and np.all(report.local.translation == 0.0)
 
 
@@ -49,7 +49,7 @@ def test_rotation_offset_at_the_root_gives_the_chord_of_each_vertex(theta: float
     # Root: its x and y vertices sit at radius `shell` from the rotation axis. Child: its x vertex is the
     # farthest from the axis, at 10 cm + shell.
     assert report.bone_max == pytest.approx([shell * chord, (0.1 + shell) * chord], rel=1e-9)
-    assert report.max_error == pytest.approx((0.1 + shell) * chord, rel=1e-9)
+    assert report.max == pytest.approx((0.1 + shell) * chord, rel=1e-9)
     assert report.worst_bone_name == "child"
     assert report.local.rotation == pytest.approx([theta, 0.0], abs=1e-7)
     assert report.local.translation == pytest.approx([0.0, 0.0])
@@ -69,11 +69,11 @@ def test_worst_sample_time_and_summary_statistics() -> None:
     cand.translations[7, 1, 1] += 0.002  # 2 mm off on the child at sample 7 only
     cand.translations[3, 1, 1] += 0.001
     report = measure_error(ref, cand)
-    assert report.max_error == pytest.approx(0.002)
+    assert report.max == pytest.approx(0.002)
     assert (report.worst_sample, report.worst_bone_name) == (7, "child")
     assert report.worst_time == pytest.approx(7 / 30.0)
-    assert report.mean_error == pytest.approx((0.002 + 0.001) / 20.0)
-    assert report.p99_error == pytest.approx(np.percentile([0.002, 0.001] + [0.0] * 18, 99))
+    assert report.mean == pytest.approx((0.002 + 0.001) / 20.0)
+    assert report.p99 == pytest.approx(np.percentile([0.002, 0.001] + [0.0] * 18, 99))
     summary = report.to_dict()
     assert summary["bones"][0]["name"] == "child" and summary["worst_sample"]["index"] == 7
 
@@ -89,9 +89,9 @@ def test_candidate_at_another_rate_is_evaluated_at_reference_times() -> None:
         return Clip(skeleton, rate, rot, tr)
 
     ref = moving(30.0, 31)
-    assert measure_error(ref, moving(60.0, 61)).max_error < 1e-12
-    assert measure_error(ref, moving(45.0, 46)).max_error < 1e-12
-    assert measure_error(ref, moving(10.0, 11)).max_error < 1e-12
+    assert measure_error(ref, moving(60.0, 61)).max < 1e-12
+    assert measure_error(ref, moving(45.0, 46)).max < 1e-12
+    assert measure_error(ref, moving(10.0, 11)).max < 1e-12
 
 
 def test_bone_order_of_the_candidate_does_not_matter() -> None:

@@ -64,16 +64,18 @@ class ErrorReport:
         return self.errors.max(axis=0)
 
     @property
-    def max_error(self) -> float:
+    def max(self) -> float:
+        """Largest error over every bone and sample, metres."""
         return float(self.errors.max())
 
     @property
-    def p99_error(self) -> float:
+    def p99(self) -> float:
         """99th percentile over every (sample, bone) error."""
         return float(np.percentile(self.errors, 99.0))
 
     @property
-    def mean_error(self) -> float:
+    def mean(self) -> float:
+        """Mean over every (sample, bone) error, metres."""
         return float(self.errors.mean())
 
     @property
@@ -102,9 +104,9 @@ class ErrorReport:
     def to_dict(self) -> dict:
         """A JSON-ready summary (metres, seconds, radians)."""
         out = {
-            "max_error_m": self.max_error,
-            "p99_error_m": self.p99_error,
-            "mean_error_m": self.mean_error,
+            "max_error_m": self.max,
+            "p99_error_m": self.p99,
+            "mean_error_m": self.mean,
             "worst_bone": {"index": self.worst_bone, "name": self.worst_bone_name},
             "worst_sample": {"index": self.worst_sample, "time_s": self.worst_time},
             "samples": int(self.errors.shape[0]),
