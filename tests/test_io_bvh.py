@@ -338,6 +338,20 @@ def test_good_fixture_is_valid(tmp_path):
     assert clip.num_samples == 2 and clip.skeleton.names == ["hips", "leg"]
 
 
+def test_end_site_names_never_clash_with_joints(tmp_path):
+    text = (
+        GOOD.replace("JOINT leg", "JOINT hips_end")
+        .replace("    End Site\n    {\n      OFFSET 0 -1 0\n    }\n", "")
+        .replace(
+            "  }\n}\nMOTION",
+            "  }\n  End Site\n  {\n    OFFSET 1 0 0\n  }\n  End Site\n  {\n    OFFSET 2 0 0\n  }\n}\nMOTION",
+        )
+    )
+    clip = read_bvh(_write(tmp_path, text), unit=1.0, end_sites=True)
+    assert clip.skeleton.names == ["hips", "hips_end", "hips_end2", "hips_end3"]
+    np.testing.assert_allclose(clip.translations[0, 2:], [[1, 0, 0], [2, 0, 0]])
+
+
 BAD = {
     "truncated hierarchy": (GOOD[: GOOD.index("JOINT leg") + 14], "file ends early: expected 'OFFSET'", "line 7, column 4"),
     "missing closing brace": (GOOD.replace("    }\n  }\n}", "    }\n  }"), "expected '}' to close 1 open", "line 15"),

@@ -178,14 +178,7 @@ def _parse_hierarchy(tokens: _Tokens, end_sites: bool) -> list[_Node]:
             tokens.keyword("{")
             offset = _parse_offset(tokens)
             if end_sites:
-                parent = stack[-1]
-                base = f"{nodes[parent].name}_end"
-                name, k = base, 1
-                while name in names:
-                    k += 1
-                    name = f"{base}{k}"
-                names.add(name)
-                nodes.append(_Node(name, parent, offset))
+                nodes.append(_Node("", stack[-1], offset))  # named once every joint name is known
             stack.append(-1)
         elif tok == "}":
             tokens.next("}")
@@ -199,10 +192,23 @@ def _parse_hierarchy(tokens: _Tokens, end_sites: bool) -> list[_Node]:
                 raise tokens.error("expected ROOT: the hierarchy has no joints")
             if tok is None:
                 raise tokens.error("file ends early: expected MOTION")
+            _name_end_sites(nodes, names)
             return nodes
         else:
             expected = "JOINT, End Site or '}'" if stack else "ROOT or MOTION"
             raise FormatError(f"expected {expected}, found {tok!r}", source=tokens.source, where=where)
+
+
+def _name_end_sites(nodes: list[_Node], names: set[str]) -> None:
+    """Name each end site ``<parent>_end`` (``_end2``, ... when a joint or another end site has the name)."""
+    for node in nodes:
+        if not node.name:
+            base = f"{nodes[node.parent].name}_end"
+            node.name, k = base, 1
+            while node.name in names:
+                k += 1
+                node.name = f"{base}{k}"
+            names.add(node.name)
 
 
 def _snap_rate(frame_time: float) -> float:
