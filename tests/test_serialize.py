@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import gc
 import math
 import struct
 import tracemalloc
+import weakref
 import zlib
 from dataclasses import dataclass
 
@@ -344,6 +346,22 @@ def test_copy_arrays_gives_writable_arrays_of_their_own() -> None:
     got = loads(data, Everything, MAGIC, VERSION, copy_arrays=True)
     for arr in got.arrays:
         assert arr.flags.writeable and arr.flags.owndata
+    assert_same(got, sample_everything())
+
+
+def test_copied_arrays_let_the_input_be_freed_at_once() -> None:
+    class Buffer(bytearray):  # a bytearray that can be weakly referenced
+        pass
+
+    data = Buffer(dumps(sample_everything(), MAGIC, VERSION))
+    alive = weakref.ref(data)
+    gc.disable()  # freed by reference counting alone: the archive holds no cycle that keeps the input
+    try:
+        got = loads(data, Everything, MAGIC, VERSION, copy_arrays=True)
+        del data
+        assert alive() is None
+    finally:
+        gc.enable()
     assert_same(got, sample_everything())
 
 

@@ -128,7 +128,8 @@ class Archive:
         self.version = version
         self.source = source
         self._depth = 0
-        self._primitive = self._read_primitive if reading else self._write_primitive
+        # The plain function, not a bound method: a bound method would make a cycle that keeps the input alive.
+        self._primitive = Archive._read_primitive if reading else Archive._write_primitive
         # Reader: the whole file and the read position (an absolute file offset).
         self._data = memoryview(b"")
         self._pos = HEADER_SIZE
@@ -209,7 +210,7 @@ class Archive:
     def finish(self) -> None:
         """Reader: raise :class:`ArchiveError` unless the whole payload has been read."""
         left = len(self._data) - self._pos
-        if left:
+        if self.reading and left:
             raise self.error(f"{left} bytes of payload left unread after the last field")
 
     def chunks(self) -> list[Any]:
@@ -264,43 +265,43 @@ class Archive:
 
     def u8(self, value: int | None = None) -> int:
         """Unsigned 8-bit integer (0..255)."""
-        return self._primitive(_U8, "u8", value)
+        return self._primitive(self, _U8, "u8", value)
 
     def u16(self, value: int | None = None) -> int:
         """Unsigned 16-bit integer."""
-        return self._primitive(_U16, "u16", value)
+        return self._primitive(self, _U16, "u16", value)
 
     def u32(self, value: int | None = None) -> int:
         """Unsigned 32-bit integer."""
-        return self._primitive(_U32, "u32", value)
+        return self._primitive(self, _U32, "u32", value)
 
     def u64(self, value: int | None = None) -> int:
         """Unsigned 64-bit integer."""
-        return self._primitive(_U64, "u64", value)
+        return self._primitive(self, _U64, "u64", value)
 
     def i8(self, value: int | None = None) -> int:
         """Signed 8-bit integer (-128..127)."""
-        return self._primitive(_I8, "i8", value)
+        return self._primitive(self, _I8, "i8", value)
 
     def i16(self, value: int | None = None) -> int:
         """Signed 16-bit integer."""
-        return self._primitive(_I16, "i16", value)
+        return self._primitive(self, _I16, "i16", value)
 
     def i32(self, value: int | None = None) -> int:
         """Signed 32-bit integer."""
-        return self._primitive(_I32, "i32", value)
+        return self._primitive(self, _I32, "i32", value)
 
     def i64(self, value: int | None = None) -> int:
         """Signed 64-bit integer."""
-        return self._primitive(_I64, "i64", value)
+        return self._primitive(self, _I64, "i64", value)
 
     def f32(self, value: float | None = None) -> float:
         """IEEE 754 single: written rounded to the nearest float32 (a finite value too big for it is an error)."""
-        return self._primitive(_F32, "f32", value)
+        return self._primitive(self, _F32, "f32", value)
 
     def f64(self, value: float | None = None) -> float:
         """IEEE 754 double, bit for bit (NaN payloads included)."""
-        return self._primitive(_F64, "f64", value)
+        return self._primitive(self, _F64, "f64", value)
 
     def bool(self, value: bool | None = None) -> bool:
         """One byte, 0 or 1 (any other byte is an error on read)."""
@@ -308,7 +309,7 @@ class Archive:
             if not isinstance(value, bool | np.bool_):
                 raise self.error(f"writing bool: cannot store {value!r}")
             self._buf.append(1 if value else 0)
-            return bool(value)
+            return value
         pos = self._pos
         byte = self._read_primitive(_U8, "bool", None)
         if byte > 1:
@@ -382,7 +383,7 @@ class Archive:
             raise self.error(f"writing array: expected a NumPy array, got {type(value).__name__}")
         dt = _le_dtype(value.dtype)
         code = _CODES.get(dt.str)
-        if code is None or value.dtype.hasobject:
+        if code is None:
             raise self.error(f"writing array: dtype {value.dtype} is not one an archive holds")
         if expected is not None and dt != expected:
             raise self.error(f"writing array: expected {_dtype_name(expected)} array, got {_dtype_name(dt)}")
