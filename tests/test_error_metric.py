@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import DATA, REFERENCE
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from loligo.anim import Clip, Skeleton
 from loligo.anim.error import measure_error
 from loligo.errors import LoligoError
+from loligo.io.acl import read_acl_clip
 from loligo.math.quat import quat_from_axis_angle, quat_normalize
 
 Z = np.array([0.0, 0.0, 1.0])
@@ -132,3 +134,33 @@ def test_compositions_agree_without_non_uniform_scale_and_error_is_symmetric(see
     ab = measure_error(a, b)
     assert np.allclose(ab.errors, measure_error(b, a).errors, rtol=1e-12, atol=1e-15)
     assert np.allclose(ab.errors, measure_error(a, b, composition="qvv").errors, rtol=1e-9, atol=1e-12)
+
+
+# ACL 2.1.0's own figures between a clip and what it decoded from its compression (../shared/reference/README.md):
+# max error in cm, worst bone, worst time in seconds (None where the README gives none).
+ACL_ORACLE = {
+    "104_30": (0.0225232, "lFoot", 10.7917),
+    "49_15": (0.0118456, None, None),
+    "127_14": (0.0108697, None, None),
+    "09_02_with_scale": (0.010015, "leftEye", 0.25),
+}
+
+
+@pytest.mark.parametrize("name", sorted(ACL_ORACLE))
+def test_reproduces_acl_error_on_its_decoded_clips(name: str) -> None:
+    expect_cm, worst_bone, worst_time = ACL_ORACLE[name]
+    raw = read_acl_clip(DATA / "acl" / f"{name}.acl.sjson", unit=0.01)
+    decoded = read_acl_clip(REFERENCE / "acl-decoded" / f"{name}.decoded.acl.sjson", unit=0.01)
+    assert raw.skeleton.names == decoded.skeleton.names and raw.num_samples == decoded.num_samples
+    # ACL composes object space as rtm's qvv_mul does; "matrix" agrees with it unless a parent has
+    # non-uniform scale, as in 09_02_with_scale.
+    acl = measure_error(raw, decoded, shell=0.03, composition="qvv")
+    assert acl.max * 100 == pytest.approx(expect_cm, rel=0.005)
+    if worst_bone is not None:
+        assert acl.worst_bone_name == worst_bone and acl.worst_time == pytest.approx(worst_time, abs=1e-4)
+    matrix = measure_error(raw, decoded, shell=0.03)
+    if name == "09_02_with_scale":
+        # The head's x scale shears its children under full affine composition: a few percent more error.
+        assert 1.02 < matrix.max / acl.max < 1.08
+    else:
+        assert matrix.max == pytest.approx(acl.max, rel=1e-9)
