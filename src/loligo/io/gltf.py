@@ -206,7 +206,8 @@ class _Document:
             raw = np.zeros((count, width), dtype=dtype)
         if "sparse" in acc:
             self._apply_sparse(raw, acc, ptr, dtype, width)
-        values = raw.astype(np.float64)
+        with np.errstate(invalid="ignore"):  # signalling NaNs: reported just below
+            values = raw.astype(np.float64)
         if normalized:
             values = np.maximum(values / NORMALIZED_ROTATION_TYPES[component], -1.0)
         if not np.all(np.isfinite(values)):
