@@ -112,6 +112,32 @@ def _blank(cls: type[T]) -> T:
     return obj
 
 
+def _primitive(st: struct.Struct, what: str, doc: str) -> Callable[..., Any]:
+    """The archive method for one fixed-size value, ``ar.u32(value) -> value``: writes ``value`` and returns it,
+    or (reading) returns the value read and ignores ``value``. A closure over the precompiled struct, because
+    these calls are the archive's hot path."""
+    pack, unpack_from, size = st.pack, st.unpack_from, st.size
+
+    def method(self: Archive, value: Any = None) -> Any:
+        if self.reading:
+            pos = self._pos
+            try:
+                (value,) = unpack_from(self._data, pos)
+            except struct.error:
+                raise self._short(what, size) from None
+            self._pos = pos + size
+            return value
+        try:
+            self._buf += pack(value)
+        except (struct.error, OverflowError, TypeError) as exc:
+            raise self.error(f"writing {what}: cannot store {value!r} ({exc})") from None
+        return value
+
+    method.__name__, method.__qualname__ = what, f"Archive.{what}"
+    method.__doc__ = doc
+    return method
+
+
 class Archive:
     """A binary archive in read or write mode; see the module docstring.
 
@@ -128,8 +154,6 @@ class Archive:
         self.version = version
         self.source = source
         self._depth = 0
-        # The plain function, not a bound method: a bound method would make a cycle that keeps the input alive.
-        self._primitive = Archive._read_primitive if reading else Archive._write_primitive
         # Reader: the whole file and the read position (an absolute file offset).
         self._data = memoryview(b"")
         self._pos = HEADER_SIZE
@@ -234,15 +258,6 @@ class Archive:
 
     # -- primitives ----------------------------------------------------------------------------------------
 
-    def _read_primitive(self, st: struct.Struct, what: str, value: Any) -> Any:
-        pos = self._pos
-        try:
-            (result,) = st.unpack_from(self._data, pos)
-        except struct.error:
-            raise self._short(what, st.size) from None
-        self._pos = pos + st.size
-        return result
-
     def _unpack(self, st: struct.Struct, what: str) -> tuple[Any, ...]:
         pos = self._pos
         try:
@@ -252,56 +267,22 @@ class Archive:
         self._pos = pos + st.size
         return values
 
-    def _write_primitive(self, st: struct.Struct, what: str, value: Any) -> Any:
-        try:
-            self._buf += st.pack(value)
-        except (struct.error, OverflowError, TypeError) as exc:
-            raise self.error(f"writing {what}: cannot store {value!r} ({exc})") from None
-        return value
-
     def _short(self, what: str, need: int) -> ArchiveError:
         left = len(self._data) - self._pos
         return self.error(f"reading {what} (need {need} bytes, {left} left)")
 
-    def u8(self, value: int | None = None) -> int:
-        """Unsigned 8-bit integer (0..255)."""
-        return self._primitive(self, _U8, "u8", value)
-
-    def u16(self, value: int | None = None) -> int:
-        """Unsigned 16-bit integer."""
-        return self._primitive(self, _U16, "u16", value)
-
-    def u32(self, value: int | None = None) -> int:
-        """Unsigned 32-bit integer."""
-        return self._primitive(self, _U32, "u32", value)
-
-    def u64(self, value: int | None = None) -> int:
-        """Unsigned 64-bit integer."""
-        return self._primitive(self, _U64, "u64", value)
-
-    def i8(self, value: int | None = None) -> int:
-        """Signed 8-bit integer (-128..127)."""
-        return self._primitive(self, _I8, "i8", value)
-
-    def i16(self, value: int | None = None) -> int:
-        """Signed 16-bit integer."""
-        return self._primitive(self, _I16, "i16", value)
-
-    def i32(self, value: int | None = None) -> int:
-        """Signed 32-bit integer."""
-        return self._primitive(self, _I32, "i32", value)
-
-    def i64(self, value: int | None = None) -> int:
-        """Signed 64-bit integer."""
-        return self._primitive(self, _I64, "i64", value)
-
-    def f32(self, value: float | None = None) -> float:
-        """IEEE 754 single: written rounded to the nearest float32 (a finite value too big for it is an error)."""
-        return self._primitive(self, _F32, "f32", value)
-
-    def f64(self, value: float | None = None) -> float:
-        """IEEE 754 double, bit for bit (NaN payloads included)."""
-        return self._primitive(self, _F64, "f64", value)
+    u8 = _primitive(_U8, "u8", "Unsigned 8-bit integer (0..255).")
+    u16 = _primitive(_U16, "u16", "Unsigned 16-bit integer.")
+    u32 = _primitive(_U32, "u32", "Unsigned 32-bit integer.")
+    u64 = _primitive(_U64, "u64", "Unsigned 64-bit integer.")
+    i8 = _primitive(_I8, "i8", "Signed 8-bit integer (-128..127).")
+    i16 = _primitive(_I16, "i16", "Signed 16-bit integer.")
+    i32 = _primitive(_I32, "i32", "Signed 32-bit integer.")
+    i64 = _primitive(_I64, "i64", "Signed 64-bit integer.")
+    f32 = _primitive(
+        _F32, "f32", "IEEE 754 single, rounded once on write (a finite value beyond its range is an error)."
+    )
+    f64 = _primitive(_F64, "f64", "IEEE 754 double, bit for bit (NaN payloads included).")
 
     def bool(self, value: bool | None = None) -> bool:
         """One byte, 0 or 1 (any other byte is an error on read)."""
@@ -311,17 +292,18 @@ class Archive:
             self._buf.append(1 if value else 0)
             return value
         pos = self._pos
-        byte = self._read_primitive(_U8, "bool", None)
+        (byte,) = self._unpack(_U8, "bool")
         if byte > 1:
             raise ArchiveError(f"reading bool: byte {byte} is neither 0 nor 1", self.source, pos)
         return byte == 1
 
-    def _length(self, what: str, value: int | None = None) -> int:
+    def _length(self, what: str, value: int = 0) -> int:
         """A u64 length on write; on read, a length checked against the bytes left (so it can be allocated)."""
         if self.writing:
-            return self._write_primitive(_U64, what, value)
+            self._buf += _U64.pack(value)
+            return value
         pos = self._pos
-        n = self._read_primitive(_U64, what, None)
+        (n,) = self._unpack(_U64, what)
         left = len(self._data) - self._pos
         if n > left:
             raise ArchiveError(f"reading {what}: {n} exceeds the {left} bytes left", self.source, pos)
