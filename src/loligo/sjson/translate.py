@@ -22,8 +22,7 @@ from loligo.sjson.syntax import GAP, IDENTIFIER, NUMBER, NUMBER_TAIL, RAW_STRING
 
 _TOKEN_RE = re.compile(
     rf"""{WHITESPACE}*(?:
-        (?P<run>\[[\[\]0-9eE.+\-,\ \t\n\r]*\])
-      | (?P<key>{IDENTIFIER}){WHITESPACE}*[=:]
+        (?P<key>{IDENTIFIER}){WHITESPACE}*[=:]
       | (?P<close>[\]}}])
       | (?P<raw>{RAW_STRING})
       | (?P<string>{STRING})
@@ -37,6 +36,10 @@ _TOKEN_RE = re.compile(
     )""",
     re.VERBOSE,
 )
+# A run: from '[' to the last ']' before anything but brackets, numbers, commas and whitespace.
+_RUN_CHARS = r"[\[\]0-9eE.+\-,\ \t\n\r]"
+_RUN_RE = re.compile(rf"\[{_RUN_CHARS}*\]")
+_RUN_CHARS_RE = re.compile(rf"{_RUN_CHARS}*")
 # The root is a brace-less object when it starts with `key =` (or is empty).
 _BRACELESS_ROOT_RE = re.compile(rf"{GAP}(?:(?:{STRING}|{IDENTIFIER}){GAP}[=:]|\Z)")
 
@@ -71,6 +74,7 @@ def to_json(text: str, commas_after_numbers: bool = True) -> str | None:
         append("{")
     after_value = False  # the last piece ends a value: a following value needs a comma
     trailing_comma = False  # the last piece is a comma after a value (dropped before a closing bracket)
+    no_run_before = 0  # a '[' before this index starts no run (so that '[[[[...' is not scanned again and again)
     pos = 0
     while True:
         token = match(text, pos)
@@ -78,12 +82,19 @@ def to_json(text: str, commas_after_numbers: bool = True) -> str | None:
             return None
         kind = token.lastgroup
         pos = token.end()
-        if kind == "run":
-            if after_value:
-                append(",")
-            append(_fix_run(token.group(kind), commas_after_numbers))
-            after_value = True
-        elif kind == "key":
+        if kind == "open" and text[pos - 1] == "[" and pos > no_run_before:
+            run = _RUN_RE.match(text, pos - 1)
+            if run is None:
+                no_run_before = _RUN_CHARS_RE.match(text, pos).end()
+            else:
+                if after_value:
+                    append(",")
+                append(_fix_run(run.group(), commas_after_numbers))
+                after_value = True
+                trailing_comma = False
+                pos = run.end()
+                continue
+        if kind == "key":
             if after_value:
                 append(",")
             append(f'"{token.group(kind)}":')
