@@ -323,6 +323,23 @@ def test_nested_objects_and_lists_of_any_depth_below_the_limit() -> None:
         dumps(tree, MAGIC, 1)
 
 
+@dataclass(eq=False)
+class MaybeLeaf:
+    leaf: Leaf | None
+
+    def serialize(self, ar: Archive) -> None:
+        if ar.bool(self.leaf is not None):
+            self.leaf = ar.obj(self.leaf, Leaf)
+        else:
+            self.leaf = None
+
+
+def test_optional_field_pattern_round_trips_both_cases() -> None:
+    assert loads(dumps(MaybeLeaf(None), MAGIC, 1), MaybeLeaf, MAGIC, 1).leaf is None
+    got = loads(dumps(MaybeLeaf(Leaf("x", 2.0)), MAGIC, 1), MaybeLeaf, MAGIC, 1).leaf
+    assert isinstance(got, Leaf) and (got.label, got.weight) == ("x", 2.0)
+
+
 # -- zero-copy reads --------------------------------------------------------------------------------------------
 
 
@@ -691,7 +708,7 @@ def test_bad_magic_or_version_is_a_programming_error() -> None:
         Archive.writer(MAGIC, 2**32)
 
 
-def test_big_arrays_are_written_by_reference_and_read_as_views() -> None:
+def test_big_arrays_are_written_by_reference_and_read_as_views(tmp_path) -> None:
     big = np.arange(1 << 20, dtype=np.float64).reshape(1024, 1024)
     ar = Archive.writer(MAGIC, 1)
     ar.array(big)
@@ -701,3 +718,21 @@ def test_big_arrays_are_written_by_reference_and_read_as_views() -> None:
     data = b"".join(pieces)
     got = Archive.reader(data, MAGIC, 1).array(dtype=np.float64, ndim=2)
     assert np.shares_memory(got, np.frombuffer(data, np.uint8)) and math.prod(got.shape) == big.size
+    # and through a file, written chunk by chunk
+    rec = ClipRecord(
+        ["a"], np.array([-1], np.int16), 30.0, np.ones((9000, 1, 4), np.float32), big[:, None, :3], big[:, None, 3:6]
+    )
+    save(rec, tmp_path / "big.lanim", b"LANIM", 1)
+    assert (tmp_path / "big.lanim").read_bytes() == dumps(rec, b"LANIM", 1)
+    got_rec = load(tmp_path / "big.lanim", ClipRecord, b"LANIM", 1)
+    assert_same_array(got_rec.translations, rec.translations)
+
+
+def test_a_type_can_reject_inconsistent_fields_with_the_offset() -> None:
+    rec = acl_record("81_16.acl.sjson")
+    rec.parents = rec.parents[:-1]
+    data = dumps(rec, b"LANIM", 1)
+    with pytest.raises(
+        ArchiveError, match=rf"^clip.lanim: offset {len(data)}: {len(rec.parents)} parents for 44 bones$"
+    ):
+        loads(data, ClipRecord, b"LANIM", 1, source="clip.lanim")
