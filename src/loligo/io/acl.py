@@ -212,9 +212,25 @@ class _Document:
         return self.object(root, "", known)
 
 
+def read_acl(path: str | os.PathLike[str], unit: float = 0.01) -> Clip | ScalarTrackSet:
+    """What an ACL ``.acl.sjson`` file holds: a skeletal clip (``unit``: metres per file unit) or a track list."""
+    doc = _Document(path)
+    if isinstance(doc.root, dict) and "track_list" in doc.root and "clip" not in doc.root:
+        return _track_set(doc)
+    return _clip(doc, unit)
+
+
 def read_acl_clip(path: str | os.PathLike[str], unit: float = 0.01) -> Clip:
     """The skeletal clip of an ACL ``.acl.sjson`` file; ``unit`` is metres per file unit (ACL uses cm)."""
-    doc = _Document(path)
+    return _clip(_Document(path), unit)
+
+
+def read_acl_tracks(path: str | os.PathLike[str]) -> ScalarTrackSet:
+    """The tracks of an ACL track-list ``.acl.sjson`` file, values as written (no unit conversion)."""
+    return _track_set(_Document(path))
+
+
+def _clip(doc: _Document, unit: float) -> Clip:
     root = doc.kind("clip")
     head, num_samples, rate = doc.header("clip", _CLIP_KEYS)
     if num_samples < 1:
@@ -250,7 +266,7 @@ def read_acl_clip(path: str | os.PathLike[str], unit: float = 0.01) -> Clip:
             scales[:, i] = doc.rows(track["scales"], f"{ptr}/scales", 3, num_samples)
 
     skeleton = _checked(doc, "/bones", lambda: Skeleton(names, parents, *bind))
-    name = head.get("name") or Path(path).name.removesuffix(".acl.sjson")
+    name = head.get("name") or Path(doc.source).name.removesuffix(".acl.sjson")
     return _checked(doc, "/tracks", lambda: Clip(skeleton, rate, rotations, translations, scales, name=name))
 
 
@@ -295,9 +311,7 @@ def _unit(doc: _Document, q: np.ndarray, pointer_of: Callable[[int], str]) -> np
     return q / norm[:, None]
 
 
-def read_acl_tracks(path: str | os.PathLike[str]) -> ScalarTrackSet:
-    """The tracks of an ACL track-list ``.acl.sjson`` file, values as written (no unit conversion)."""
-    doc = _Document(path)
+def _track_set(doc: _Document) -> ScalarTrackSet:
     root = doc.kind("track_list")
     head, num_samples, rate = doc.header("track_list", _TRACK_LIST_KEYS)
     tracks: list[ScalarTrack] = []
@@ -325,7 +339,7 @@ def read_acl_tracks(path: str | os.PathLike[str]) -> ScalarTrackSet:
         else:
             samples = doc.rows(data, f"{ptr}/data", TRACK_WIDTHS[kind], num_samples)
         tracks.append(ScalarTrack(name, kind, samples, precision, settings))
-    name = head.get("name") or Path(path).name.removesuffix(".acl.sjson")
+    name = head.get("name") or Path(doc.source).name.removesuffix(".acl.sjson")
     return _checked(doc, "/tracks", lambda: ScalarTrackSet(tracks, rate, name=name))
 
 
