@@ -611,6 +611,11 @@ SYNTHETIC_FAULTS = {
     ),
     "buffer length": (lambda d, b: d["buffers"][0].update(byteLength=61), "/buffers/0: byteLength is 61"),
     "no BIN chunk": (lambda d, b: b.clear(), "/buffers/0"),
+    "compressed buffers": (
+        lambda d, b: d.update(extensionsRequired=["EXT_meshopt_compression"]),
+        "/extensionsRequired/0: EXT_meshopt_compression",
+    ),
+    "cycle": (lambda d, b: d["nodes"][1].update(children=[0]), "cycle"),
 }
 
 
@@ -642,3 +647,19 @@ def test_morph_only_animations_are_skipped(tmp_path: Path) -> None:
     path = tmp_path / "morph.glb"
     path.write_bytes(glb_bytes(doc, data))
     assert [c.name for c in read_gltf(path)] == ["spin"]
+
+
+def test_nodes_listed_children_first_are_reordered_parents_first(tmp_path: Path) -> None:
+    doc, data = synthetic()
+    n = 50
+    # Node i is the child of node i + 1: the file lists the leaf first and the root last.
+    doc["nodes"] = [
+        {"name": f"n{i}", "translation": [0, 1, 0], **({"children": [i - 1]} if i else {})} for i in range(n)
+    ]
+    doc["animations"][0]["channels"] = [{"sampler": 0, "target": {"node": 0, "path": "rotation"}}]
+    path = tmp_path / "chain.glb"
+    path.write_bytes(glb_bytes(doc, data))
+    (clip,) = read_gltf(path)
+    assert clip.skeleton.names == [f"n{i}" for i in reversed(range(n))]
+    np.testing.assert_array_equal(clip.skeleton.parents, np.arange(n) - 1)
+    np.testing.assert_allclose(clip.positions()[:, -1], [[0, n, 0]] * clip.num_samples, atol=1e-9)

@@ -32,11 +32,13 @@ CHUNK_BIN = 0x004E4942
 
 COMPONENT_DTYPES = {5120: "<i1", 5121: "<u1", 5122: "<i2", 5123: "<u2", 5125: "<u4", 5126: "<f4"}
 FLOAT = 5126
-# Normalized integers map to floats as the spec says: signed ones are clamped at -1.
-NORMALIZED_ROTATION_TYPES = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0}
-TYPE_WIDTHS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}
+# Normalized integer rotations map to floats as the spec says (signed ones clamped at -1).
+NORMALIZED_DIVISORS = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0}
+TYPE_WIDTHS = {"SCALAR": 1, "VEC3": 3, "VEC4": 4}
 INTERPOLATIONS = ("LINEAR", "STEP", "CUBICSPLINE")
-PATH_WIDTHS = {"translation": 3, "rotation": 4, "scale": 3}
+# Required extensions that change how buffer data must be decoded.
+UNSUPPORTED_EXTENSIONS = ("EXT_meshopt_compression", "KHR_meshopt_compression")
+TRS_PATHS = ("translation", "rotation", "scale")
 
 # A guard against files whose key times would need an absurd number of samples (bones x samples).
 MAX_BONE_SAMPLES = 1 << 25
@@ -89,6 +91,9 @@ class _Document:
         version = doc.string(asset, "version", "/asset")
         if version.split(".")[0] != "2":
             raise doc.error("/asset/version", f"glTF version {version!r} is not supported: expected 2.x")
+        for k, name in enumerate(doc.array(root, "extensionsRequired", "")):
+            if name in UNSUPPORTED_EXTENSIONS:
+                raise doc.error(f"/extensionsRequired/{k}", f"{name} (compressed buffer data) is not supported")
         return doc
 
     def error(self, where: str, msg: str) -> FormatError:
@@ -209,7 +214,7 @@ class _Document:
         with np.errstate(invalid="ignore"):  # signalling NaNs: reported just below
             values = raw.astype(np.float64)
         if normalized:
-            values = np.maximum(values / NORMALIZED_ROTATION_TYPES[component], -1.0)
+            values = np.maximum(values / NORMALIZED_DIVISORS[component], -1.0)
         if not np.all(np.isfinite(values)):
             bad = int(np.argwhere(~np.isfinite(values))[0][0])
             raise self.error(ptr, f"element {bad} is not a finite number")
@@ -392,14 +397,24 @@ def _read_nodes(doc: _Document) -> _Nodes:
             translations[i] = t
         if s is not None:
             scales[i] = s
-    for i in range(n):
-        # Walk up at most n steps: a longer chain means the children links form a cycle.
-        j, steps = i, 0
-        while j >= 0 and steps <= n:
-            j, steps = parents[j], steps + 1
-        if j >= 0:
-            raise doc.error(f"/nodes/{i}", "the children links form a cycle")
+    _check_acyclic(doc, parents.tolist())
     return _Nodes(parents, names, rotations, translations, scales)
+
+
+def _check_acyclic(doc: _Document, parents: list[int]) -> None:
+    """Raise unless following parents from every node reaches a root (each node is visited once)."""
+    state = [0] * len(parents)  # 0 unseen, 1 on the current walk, 2 known to reach a root
+    for i in range(len(parents)):
+        walk = []
+        j = i
+        while j >= 0 and state[j] == 0:
+            state[j] = 1
+            walk.append(j)
+            j = parents[j]
+        if j >= 0 and state[j] == 1:
+            raise doc.error(f"/nodes/{j}", "the children links form a cycle")
+        for k in walk:
+            state[k] = 2
 
 
 def _decompose(values: np.ndarray, doc: _Document, ptr: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -476,7 +491,7 @@ def _read_channels(doc: _Document, anim: dict, ptr: str) -> list[_Channel]:
         path = doc.string(target, "path", f"{cptr}/target")
         if path == "weights" or "node" not in target:
             continue  # morph weights, or an extension's target (KHR_animation_pointer): not skeletal motion
-        if path not in PATH_WIDTHS:
+        if path not in TRS_PATHS:
             raise doc.error(f"{cptr}/target/path", f"expected translation, rotation, scale or weights, not {path!r}")
         node = target["node"]
         doc.item("nodes", node, f"{cptr}/target/node")
@@ -500,7 +515,7 @@ def _read_sampler(doc: _Document, sampler: dict, ptr: str, node: int, path: str)
     if np.any(np.diff(times) < 0.0):
         raise doc.error(f"{ptr}/input", "key times must increase")
     if path == "rotation":
-        components = (FLOAT, *NORMALIZED_ROTATION_TYPES)
+        components = (FLOAT, *NORMALIZED_DIVISORS)
         values = doc.accessor(sampler.get("output"), f"{ptr}/output", ("VEC4",), components)
     else:
         values = doc.accessor(sampler.get("output"), f"{ptr}/output", ("VEC3",), (FLOAT,))
