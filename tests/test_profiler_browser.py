@@ -1,0 +1,165 @@
+"""End to end in headless Chromium: a running multi-threaded workload streams over TCP to `loligo profile view
+--connect`, and the page draws its animation_player_kernel bars (then the same for a trace file).
+
+Set LOLIGO_UPDATE_DOCS=1 to also save the screenshot as docs/images/profiler.png.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+import threading
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from conftest import ROOT
+from playwright.sync_api import Page, sync_playwright
+
+from loligo import profiler
+from loligo.profiler.workload import run_workload
+
+# As the project asks for a browser run on a shared machine: no GPU, no network, no first-run work.
+CHROMIUM_FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+KERNEL_DRAWN = "profilerView.drawnBars().some(b => b.name === 'animation_player_kernel')"
+
+
+@pytest.fixture(scope="module")
+def page(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Page]:
+    chromium = shutil.which("chromium")
+    if chromium is None:
+        pytest.fail("Debian's chromium is not installed: `make test` installs it (apt-get install -y chromium)")
+    with sync_playwright() as pw:
+        context = pw.chromium.launch_persistent_context(
+            str(tmp_path_factory.mktemp("chromium-profile")),
+            executable_path=chromium,
+            headless=True,
+            args=CHROMIUM_FLAGS,
+            viewport={"width": 1400, "height": 640},
+        )
+        page = context.new_page()
+        errors: list[str] = []
+        page.on("pageerror", lambda exc: errors.append(str(exc)))
+        yield page
+        context.close()
+    assert errors == [], errors
+
+
+@pytest.fixture()
+def viewer() -> Iterator:
+    processes = []
+
+    def start(*args: str) -> str:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "loligo", "profile", "view", *args],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        processes.append(proc)
+        line = proc.stdout.readline()
+        found = re.search(r"http://127\.0\.0\.1:\d+/", line)
+        assert found, f"no URL in {line!r}; stderr: {proc.stderr.read() if proc.poll() is not None else ''}"
+        return found.group(0)
+
+    yield start
+    for proc in processes:
+        proc.terminate()
+        proc.wait(10)
+
+
+def test_live_view_of_a_running_workload_shows_kernel_bars(page: Page, viewer, tmp_path: Path) -> None:
+    stop = threading.Event()
+    trace = tmp_path / "live.json"
+    with profiler.session(port=0, trace_path=trace) as run:
+        engine = threading.Thread(
+            target=run_workload, args=(None,), kwargs={"fps": 30, "stop": stop}, name="engine main", daemon=True
+        )
+        engine.start()
+        try:
+            page.goto(viewer("--connect", f"127.0.0.1:{run.port}"))
+            page.wait_for_function(KERNEL_DRAWN, timeout=30_000)
+            drawn_names = page.locator("#drawn-bars li").all_text_contents()
+            assert {"Application::update", "AnimationPlayer::update", "SceneGraphManager::update"} <= set(drawn_names)
+            assert page.locator("#source").text_content() == f"live: 127.0.0.1:{run.port}"
+            threads = {t["name"] for t in page.evaluate("profilerView.threads()")}
+            assert "engine main" in threads and threads & {"worker_0", "worker_1"}
+            kernel_threads = page.evaluate(
+                "profilerView.drawnBars().filter(b => b.name === 'animation_player_kernel').map(b => b.thread)"
+            )
+            assert set(kernel_threads) <= {"worker_0", "worker_1"}
+
+            # Zooming with the wheel leaves follow mode and narrows the view around the pointer.
+            box = page.locator("#canvas").bounding_box()
+            before = page.evaluate("profilerView.range()")
+            page.mouse.move(box["x"] + box["width"] * 0.6, box["y"] + 60)
+            page.mouse.wheel(0, -400)
+            page.wait_for_function(f"profilerView.range()[1] - profilerView.range()[0] < {before[1] - before[0]} * 0.7")
+            assert not page.locator("#follow").is_checked()
+        finally:
+            stop.set()
+            engine.join(30)
+
+    # Frame on one AnimationPlayer::update, then hover one of its kernels: the tooltip names it.
+    page.evaluate(
+        """() => {
+             const p = profilerView.drawnBars().find(b => b.name === 'AnimationPlayer::update');
+             const [t0, t1] = profilerView.range(), box = document.getElementById('canvas').getBoundingClientRect();
+             const us = x => t0 + (x - 150) / (box.width - 150) * (t1 - t0);
+             const a = us(p.x), b = us(p.x + p.w), pad = (b - a) * 0.05;
+             profilerView.setRange(a - pad, b + pad);
+           }"""
+    )
+    page.wait_for_timeout(200)
+    bar = page.evaluate(
+        "profilerView.drawnBars().filter(b => b.name === 'animation_player_kernel').sort((a, b) => b.w - a.w)[0]"
+    )
+    assert bar["w"] > 3
+    box = page.locator("#canvas").bounding_box()
+    page.mouse.move(box["x"] + bar["x"] + bar["w"] / 2, box["y"] + bar["y"] + bar["h"] / 2)
+    tooltip = page.locator("#tooltip")
+    tooltip.wait_for(state="visible")
+    text = tooltip.text_content()
+    assert text.startswith("animation_player_kernel\nduration: ") and f"\ncore: {bar['core']}\n" in text
+
+    # Dragging pans by the distance moved, keeping the zoom.
+    t0, t1 = page.evaluate("profilerView.range()")
+    page.mouse.move(box["x"] + 700, box["y"] + 30)
+    page.mouse.down()
+    page.mouse.move(box["x"] + 500, box["y"] + 30, steps=5)
+    page.mouse.up()
+    u0, u1 = page.evaluate("profilerView.range()")
+    assert u1 - u0 == pytest.approx(t1 - t0) and u0 - t0 == pytest.approx(200 / (box["width"] - 150) * (t1 - t0))
+    page.mouse.move(box["x"] + 700, box["y"] + 30, steps=5)
+    page.mouse.down()
+    page.mouse.move(box["x"] + 900, box["y"] + 30, steps=5)
+    page.mouse.up()
+    page.mouse.move(box["x"] + bar["x"] + bar["w"] / 2, box["y"] + bar["y"] + bar["h"] / 2)
+    tooltip.wait_for(state="visible")
+
+    shot = tmp_path / "profiler.png"
+    bottom = page.evaluate("document.getElementById('canvas').getBoundingClientRect().bottom")
+    page.screenshot(path=str(shot), clip={"x": 0, "y": 0, "width": 1400, "height": bottom + 8})
+    assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    if os.environ.get("LOLIGO_UPDATE_DOCS") == "1":
+        (ROOT / "docs" / "images").mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(shot, ROOT / "docs" / "images" / "profiler.png")
+
+    # The trace written by the same run opens in the file viewer.
+    page.goto(viewer(str(trace)))
+    page.wait_for_function(KERNEL_DRAWN, timeout=30_000)
+    assert page.locator("#source").text_content() == f"file: {trace}"
+    assert page.locator("#follow-label").is_hidden()
+    assert "engine main" in {t["name"] for t in page.evaluate("profilerView.threads()")}
