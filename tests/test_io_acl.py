@@ -231,10 +231,10 @@ def test_round_trip_of_every_shared_clip(path: Path, tmp_path: Path) -> None:
     save_clip(clip, out)  # the dispatcher: .acl.sjson in centimetres by default
     back = load_clip(out)
     assert back.skeleton == clip.skeleton and back.name == clip.name
-    # Only the division and multiplication by the unit can move a value, by an ulp.
-    for a, b in ((back.rotations, clip.rotations), (back.translations, clip.translations), (back.scales, clip.scales)):
-        assert np.max(np.abs(a - b)) <= 1e-15
-    assert measure_error(clip, back).max < 1e-12
+    # Dividing and multiplying by the unit could move a value by an ulp; on these files it does not.
+    assert back == clip
+    assert np.array_equal(back.skeleton.bind_translations, clip.skeleton.bind_translations)
+    assert measure_error(clip, back).max == 0.0
 
 
 def test_binary_exact_round_trip_is_bit_exact(tmp_path: Path) -> None:
