@@ -1,0 +1,99 @@
+"""``compress``: a clip to a :class:`CompressedClip` under an object-space error bound (or the BitSquid post's
+fixed formats), verified by decoding it with the runtime decoder."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from loligo.anim.clip import Clip, TrackKind
+from loligo.anim.offline.objspace import shell_vertices, vertex_errors
+from loligo.anim.offline.packing import write_header, write_jumps, write_stream
+from loligo.anim.offline.tracks import Constants, EncodedTrack, classify, continuous_rotations, encode_constants, levers
+from loligo.anim.runtime.compressed_clip import PROFILES, CompressedClip
+from loligo.errors import CompressionError
+
+# The search aims this far under the bound, so that float differences between metric implementations never
+# turn a verified clip into one that is over.
+TARGET_MARGIN = 0.999
+TIGHTEN = 0.9
+MAX_TIGHTEN = 12
+
+
+def _shell_array(shell: float | np.ndarray, n: int) -> np.ndarray:
+    arr = np.broadcast_to(np.asarray(shell, dtype=np.float64), (n,)).copy()
+    if not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise CompressionError(f"shell distances must be non-negative metres, not {shell!r}")
+    return arr
+
+
+def assemble(
+    clip: Clip, kinds: np.ndarray, constants: Constants, tracks: list[EncodedTrack], *, profile: str, threshold: float,
+    shell: float, jump_interval: float, source: str,
+) -> CompressedClip:  # fmt: skip
+    """Pack encoded tracks into a :class:`CompressedClip`."""
+    header = write_header(clip.skeleton.parents, kinds, constants, tracks)
+    stream, nbits, blocks, offsets = write_stream(tracks)
+    jumps = write_jumps(tracks, clip.num_samples, clip.sample_rate, jump_interval, blocks, offsets, nbits)
+    sk = clip.skeleton
+    return CompressedClip(
+        profile=profile, sample_rate=clip.sample_rate, num_samples=clip.num_samples, threshold=float(threshold),
+        shell=float(shell), jump_interval=float(jump_interval), header=header, stream=stream, stream_bits=nbits,
+        jumps=jumps, bone_names=list(sk.names), bind_rotations=sk.bind_rotations.astype(np.float32),
+        bind_translations=sk.bind_translations.astype(np.float32), bind_scales=sk.bind_scales.astype(np.float32),
+        name=clip.name, source=source,
+    )  # fmt: skip
+
+
+def compress(
+    clip: Clip, error: float = 1e-4, shell: float | np.ndarray = 0.03, profile: str = "default",
+    jump_interval: float = 1.0, source: str = "",
+) -> CompressedClip:  # fmt: skip
+    """Compress ``clip``.
+
+    ``profile="default"``: no raw sample of any bone has an object-space error (3 vertices at ``shell`` metres
+    on the bone's local axes, whole hierarchy) above ``error`` metres; ``shell`` may be one distance or one per
+    bone. ``profile="bitsquid"``: the BitSquid post's curve fitting and fixed formats, with ``error`` the
+    local-space threshold per track (the object-space error it reaches is whatever the formats allow).
+    ``jump_interval``: seconds between jump frames. Raises :class:`CompressionError` if it cannot be done.
+    """
+    if profile not in PROFILES:
+        raise CompressionError(f"unknown profile {profile!r}: expected one of {', '.join(PROFILES)}")
+    if not (np.isfinite(error) and error > 0):
+        raise CompressionError(f"the error threshold must be a positive number of metres, not {error!r}")
+    if not (np.isfinite(jump_interval) and jump_interval > 0):
+        raise CompressionError(f"the jump interval must be a positive number of seconds, not {jump_interval!r}")
+    shells = _shell_array(shell, clip.num_bones)
+    parents = clip.skeleton.parents
+    raw_vertices = shell_vertices(clip.rotations, clip.translations, clip.scales, parents, shells)
+    pos = raw_vertices[:, :, 0]
+    extent = max(float(np.max(pos.max(axis=(0, 1)) - pos.min(axis=(0, 1)))) + float(shells.max()), 1e-3)
+    kinds = classify(clip, error, extent)
+    # Closed loop needs plain quaternion composition down the hierarchy: only without scale.
+    closed_loop = profile == "default" and bool(np.all(kinds[:, 2] == TrackKind.DEFAULT))
+    compensated = closed_loop & (kinds[:, 0] == TrackKind.ANIMATED)
+    rot_lever, scale_lever = levers(parents, pos, shells, compensated)
+    constants = encode_constants(clip, kinds, error, rot_lever, scale_lever)
+    rotations = continuous_rotations(clip)
+    options = {"profile": profile, "threshold": error, "shell": float(shells.max()), "jump_interval": jump_interval,
+               "source": source}  # fmt: skip
+    if profile == "bitsquid":
+        from loligo.anim.offline.fitting import fit_bitsquid
+
+        tracks = fit_bitsquid(clip, kinds, rotations, error, shells)
+        return assemble(clip, kinds, constants, tracks, **options)
+
+    from loligo.anim.offline.grid import decode_with_steps, prepare, search
+
+    problem = prepare(
+        clip, kinds, constants.values, shells, rotations, raw_vertices, error, closed_loop, rot_lever, scale_lever
+    )
+    steps = search(problem, error * TARGET_MARGIN)
+    for _ in range(MAX_TIGHTEN):
+        tracks, _pose = decode_with_steps(problem, steps)
+        compressed = assemble(clip, kinds, constants, tracks, **options)
+        decoded = compressed.decompress()
+        verts = shell_vertices(decoded.rotations, decoded.translations, decoded.scales, parents, shells)
+        if vertex_errors(raw_vertices, verts).max() <= error * TARGET_MARGIN:
+            return compressed
+        steps = steps * TIGHTEN
+    raise CompressionError(f"clip {clip.name!r}: could not reach an object-space error of {error:g} m")

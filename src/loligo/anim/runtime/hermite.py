@@ -1,0 +1,83 @@
+"""The 4-point Hermite curve of the BitSquid post: implicit tangents from the neighbouring points.
+
+Between points ``i`` and ``i+1`` the value at ``u = (x - t_i) / (t_{i+1} - t_i)`` is the cubic Hermite segment
+with tangents ``m_i = (D_{i+1} - D_{i-1}) / (t_{i+1} - t_{i-1})``, one-sided at the first and last point.
+So a segment reads only ``D_{i-1} .. D_{i+2}``. Times are in samples. Rotation curves first bring the
+neighbours into the hemisphere of ``D_i`` (their length is restored by the caller, after evaluation).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(nogil=True, cache=True)
+def segment_of(times: np.ndarray, lo: int, hi: int, x: float) -> int:
+    """Index ``i`` in ``lo .. hi-2`` of the segment holding ``x``: the last point with ``t_i <= x``."""
+    a = lo
+    b = hi - 1
+    while b - a > 1:
+        mid = (a + b) // 2
+        if times[mid] <= x:
+            a = mid
+        else:
+            b = mid
+    return a
+
+
+@njit(nogil=True, cache=True)
+def eval_segment(times: np.ndarray, values: np.ndarray, i: int, x: float, rotation: bool, out: np.ndarray) -> None:
+    """Write into ``out (C,)`` the curve of points ``times (n,)``, ``values (n, C)`` at ``x`` in segment ``i``."""
+    n = times.shape[0]
+    c = values.shape[1]
+    if n == 1:
+        for k in range(c):
+            out[k] = values[0, k]
+        return
+    t0 = times[i]
+    t1 = times[i + 1]
+    has_prev = i > 0
+    has_next = i + 2 < n
+    s1 = 1.0
+    sm = 1.0
+    sp = 1.0
+    if rotation:
+        d = 0.0
+        for k in range(c):
+            d += values[i, k] * values[i + 1, k]
+        s1 = -1.0 if d < 0.0 else 1.0
+        if has_prev:
+            d = 0.0
+            for k in range(c):
+                d += values[i, k] * values[i - 1, k]
+            sm = -1.0 if d < 0.0 else 1.0
+        if has_next:
+            d = 0.0
+            for k in range(c):
+                d += s1 * values[i + 1, k] * values[i + 2, k]
+            sp = -s1 if d < 0.0 else s1
+    dt = t1 - t0
+    u = (x - t0) / dt
+    u2 = u * u
+    u3 = u2 * u
+    h00 = 2.0 * u3 - 3.0 * u2 + 1.0
+    h10 = u3 - 2.0 * u2 + u
+    h01 = -2.0 * u3 + 3.0 * u2
+    h11 = u3 - u2
+    for k in range(c):
+        d0 = values[i, k]
+        d1 = s1 * values[i + 1, k]
+        m0 = (d1 - sm * values[i - 1, k]) / (t1 - times[i - 1]) if has_prev else (d1 - d0) / dt
+        m1 = (sp * values[i + 2, k] - d0) / (times[i + 2] - t0) if has_next else (d1 - d0) / dt
+        out[k] = h00 * d0 + h10 * dt * m0 + h01 * d1 + h11 * dt * m1
+
+
+@njit(nogil=True, cache=True)
+def eval_curve(times: np.ndarray, values: np.ndarray, xs: np.ndarray, rotation: bool, out: np.ndarray) -> None:
+    """Write into ``out (m, C)`` the curve at every ``xs (m,)`` (samples, clamped to the curve's ends)."""
+    n = times.shape[0]
+    for j in range(xs.shape[0]):
+        x = min(max(xs[j], times[0]), times[n - 1])
+        i = segment_of(times, 0, n, x) if n > 1 else 0
+        eval_segment(times, values, i, x, rotation, out[j])

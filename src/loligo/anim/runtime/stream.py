@@ -1,0 +1,123 @@
+"""The key stream: every curve point of every animated track, in the order playback needs them.
+
+The stream is a sequence of blocks, one per sample ``f = 0 .. S-1``. Key ``k`` of a track is needed when time
+reaches ``t_{k-2}`` (the 4-point segment ``k-2 .. k-1`` reads ``D_{k-3} .. D_k``), so block ``f`` holds, track
+by track in table order, every key whose ``t_{k-2}`` is ``f`` (block 0: keys 0, 1 and 2). The track of a
+record is implied by that order: a decoder that knows where each track is knows which tracks have a key in
+the block, so no index is spent per key. A ``GRID`` track's key ``k`` with ``k % 16 == 0`` is preceded by its
+segment record (per component: bits per key, then the segment's smallest index relative to the track's).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from loligo.anim.runtime.bits import read_bits
+from loligo.anim.runtime.layout import GRID, SEGMENT, TrackLayout
+from loligo.errors import FormatError
+
+ERR_TRUNCATED = 1
+ERR_TIME = 2
+ERR_SEGMENT = 3
+_MESSAGES = {
+    ERR_TRUNCATED: "the stream ends before every key is read",
+    ERR_TIME: "key times must start at 0, increase, and end at the last sample",
+    ERR_SEGMENT: "a segment asks for more bits per key than the track's range has",
+}
+
+
+@njit(nogil=True, cache=True)
+def decode_blocks(
+    stream, nbits, pos, first_block, end_block, encoding, n_keys, key_offset, n_fields, time_bits, field_bits,
+    len_bits, range_bits, qmin, num_samples, next_key, seg_bits, seg_base, key_time, key_fields, bits_used,
+):  # fmt: skip
+    """Read blocks ``first_block .. end_block-1`` starting at bit ``pos``; returns ``(pos, error code)``.
+
+    Keys land in ``key_time (K,)`` (samples) and ``key_fields (K, 4)`` (quantized fields) at
+    ``key_offset[j] + k``; ``next_key``, ``seg_bits`` and ``seg_base`` carry each track's place between calls;
+    ``bits_used (T, 2)`` accumulates segment-record and key bits per track.
+    """
+    for f in range(first_block, end_block):
+        for j in range(encoding.shape[0]):
+            off = key_offset[j]
+            while next_key[j] < n_keys[j]:
+                k = next_key[j]
+                # A GRID track's key times are its indices; a keyed track's come from the key read two before.
+                if k > 2 and (k - 2 if encoding[j] == GRID else key_time[off + k - 2]) > f:
+                    break
+                start = pos
+                if encoding[j] == GRID:
+                    if k % SEGMENT == 0:
+                        for c in range(n_fields[j]):
+                            if pos + len_bits[j, c] + range_bits[j, c] > nbits:
+                                return pos, ERR_TRUNCATED
+                            b = read_bits(stream, pos, len_bits[j, c])
+                            pos += len_bits[j, c]
+                            if b > range_bits[j, c]:
+                                return pos, ERR_SEGMENT
+                            seg_bits[j, c] = b
+                            seg_base[j, c] = qmin[j, c] + read_bits(stream, pos, range_bits[j, c])
+                            pos += range_bits[j, c]
+                        bits_used[j, 0] += pos - start
+                        start = pos
+                    for c in range(n_fields[j]):
+                        if pos + seg_bits[j, c] > nbits:
+                            return pos, ERR_TRUNCATED
+                        key_fields[off + k, c] = seg_base[j, c] + read_bits(stream, pos, seg_bits[j, c])
+                        pos += seg_bits[j, c]
+                    key_time[off + k] = k
+                else:
+                    need = time_bits[j]
+                    for c in range(n_fields[j]):
+                        need += field_bits[j, c]
+                    if pos + need > nbits:
+                        return pos, ERR_TRUNCATED
+                    t = read_bits(stream, pos, time_bits[j])
+                    pos += time_bits[j]
+                    if (k == 0 and t != 0) or (k > 0 and t <= key_time[off + k - 1]) or t > num_samples - 1:
+                        return pos, ERR_TIME
+                    if k == n_keys[j] - 1 and t != num_samples - 1:
+                        return pos, ERR_TIME
+                    key_time[off + k] = t
+                    for c in range(n_fields[j]):
+                        key_fields[off + k, c] = read_bits(stream, pos, field_bits[j, c])
+                        pos += field_bits[j, c]
+                bits_used[j, 1] += pos - start
+                next_key[j] = k + 1
+    return pos, 0
+
+
+class StreamState:
+    """A decoder's place in the stream: per-track next key and segment range, and the keys read so far."""
+
+    def __init__(self, layout: TrackLayout) -> None:
+        t = layout.num_tracks
+        self.layout = layout
+        self.key_offset = layout.key_offset
+        total = int(self.key_offset[-1])
+        self.next_key = np.zeros(t, dtype=np.int64)
+        self.seg_bits = np.zeros((t, 4), dtype=np.int64)
+        self.seg_base = np.zeros((t, 4), dtype=np.int64)
+        self.key_time = np.zeros(total)
+        self.key_fields = np.zeros((total, 4), dtype=np.int64)
+        self.bits_used = np.zeros((t, 2), dtype=np.int64)
+        self.first_key = np.zeros(t, dtype=np.int64)  # the earliest key this state holds, per track
+
+    def run(self, stream: np.ndarray, nbits: int, pos: int, first_block: int, end_block: int, source: str) -> int:
+        """Decode blocks ``first_block .. end_block-1`` from bit ``pos``; returns the bit position after them."""
+        lay = self.layout
+        pos, err = decode_blocks(
+            stream, nbits, pos, first_block, end_block, lay.encoding, lay.n_keys, self.key_offset, lay.n_fields,
+            lay.time_bits, lay.field_bits, lay.len_bits, lay.range_bits, lay.qmin, lay.num_samples, self.next_key,
+            self.seg_bits, self.seg_base, self.key_time, self.key_fields, self.bits_used,
+        )  # fmt: skip
+        if err:
+            raise FormatError(_MESSAGES[err], source=source, where=f"key stream bit {pos}")
+        return pos
+
+    def check_complete(self, source: str) -> None:
+        """Raise unless every key of every track has been read."""
+        short = np.flatnonzero(self.next_key < self.layout.n_keys)
+        if len(short):
+            raise FormatError(f"track {short[0]} is missing keys at the end of the stream", source=source)
