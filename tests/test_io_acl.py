@@ -461,3 +461,67 @@ def test_json_documents_are_read_too(tmp_path: Path) -> None:
     doc = peer_sjson.loads(TINY)
     clip = read_acl_clip(write(tmp_path, json.dumps(doc)), unit=CM)
     assert clip == read_acl_clip(write(tmp_path, TINY, "y.acl.sjson"), unit=CM)
+
+
+@st.composite
+def track_sets(draw) -> ScalarTrackSet:
+    kind = draw(st.sampled_from(["float1f", "float2f", "float3f", "float4f", "vector4f", "qvvf"]))
+    samples = draw(st.integers(0, 5))
+    width = 10 if kind == "qvvf" else int(kind[5]) if kind.startswith("float") else 4
+    values = st.floats(allow_nan=False, allow_infinity=False, width=draw(st.sampled_from([32, 64])))
+    tracks = [
+        ScalarTrack(
+            draw(st.text(max_size=6)),
+            kind,
+            np.array(
+                draw(st.lists(st.lists(values, min_size=width, max_size=width), min_size=samples, max_size=samples))
+            ).reshape(samples, width),
+            draw(st.none() | st.floats(1e-6, 1.0)),
+            draw(
+                st.fixed_dictionaries(
+                    {}, optional={"output_index": st.integers(0, 99), "shell_distance": st.floats(0.1, 9)}
+                )
+            ),
+        )
+        for _ in range(draw(st.integers(1, 3)))
+    ]
+    return ScalarTrackSet(tracks, draw(st.sampled_from([24.0, 30.0, 59.94])), name=draw(st.text(max_size=5)))
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(tracks=track_sets())
+def test_round_trip_of_random_track_lists(tracks: ScalarTrackSet, tmp_path: Path) -> None:
+    out = tmp_path / "t.acl.sjson"
+    write_acl_tracks(tracks, out)
+    back = read_acl_tracks(out)
+    assert back == tracks and [t.settings for t in back.tracks] == [t.settings for t in tracks.tracks]
+
+
+TINY_LIST = """\
+version = 5
+track_list = { name = "list" num_samples = 3 sample_rate = 30 }
+tracks = [
+	{ name = "a" type = "float2f" precision = 0.001 data = [ [ 0, 1 ] [ 0.5, 1 ] [ 1, 1.5 ] ] }
+	{ name = "b" type = "float2f" output_index = 3 data = [ [ 2, 2 ] [ 2, 2 ] [ 2, 2 ] ] }
+]
+"""
+
+
+def test_tiny_track_list(tmp_path: Path) -> None:
+    tracks = read_acl_tracks(write(tmp_path, TINY_LIST))
+    assert tracks.names == ["a", "b"] and tracks.count_constant() == 1 and tracks.duration == pytest.approx(2 / 30)
+    assert tracks.tracks[0].samples[2].tolist() == [1.0, 1.5] and tracks.tracks[1].settings == {"output_index": 3}
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_random_edits_of_a_track_list_give_only_library_errors(data, tmp_path: Path) -> None:
+    text = TINY_LIST
+    for _ in range(data.draw(st.integers(1, 3))):
+        i = data.draw(st.integers(0, len(text)))
+        j = data.draw(st.integers(i, min(len(text), i + 8)))
+        text = text[:i] + data.draw(st.sampled_from(["", "0", "[", "]", "}", '"', "x", "-1", "qvvf", "\n"])) + text[j:]
+    try:
+        read_acl_tracks(write(tmp_path, text))
+    except LoligoError as exc:
+        assert "\n" not in str(exc)
