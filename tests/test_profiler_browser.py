@@ -108,54 +108,58 @@ def test_live_view_of_a_running_workload_shows_kernel_bars(page: Page, viewer, t
             page.mouse.wheel(0, -400)
             page.wait_for_function(f"profilerView.range()[1] - profilerView.range()[0] < {before[1] - before[0]} * 0.7")
             assert not page.locator("#follow").is_checked()
+
+            # Frame on one whole frame's Application::update, then hover a kernel: the tooltip names it.
+            page.evaluate(
+                """() => {
+                     const p = profilerView.drawnBars().find(b => b.name === 'Application::update');
+                     const [t0, t1] = profilerView.range(), box = document.getElementById('canvas').getBoundingClientRect();
+                     const us = x => t0 + (x - 150) / (box.width - 150) * (t1 - t0);
+                     const a = us(p.x), b = us(p.x + p.w), pad = (b - a) * 0.05;
+                     profilerView.setRange(a - pad, b + pad);
+                   }"""
+            )
+            page.wait_for_timeout(200)
+            bar = page.evaluate(
+                "profilerView.drawnBars().filter(b => b.name === 'animation_player_kernel').sort((a, b) => b.w - a.w)[0]"
+            )
+            assert bar["w"] > 3
+            box = page.locator("#canvas").bounding_box()
+            page.mouse.move(box["x"] + bar["x"] + bar["w"] / 2, box["y"] + bar["y"] + bar["h"] / 2)
+            tooltip = page.locator("#tooltip")
+            tooltip.wait_for(state="visible")
+            text = tooltip.text_content()
+            assert text.startswith("animation_player_kernel\nduration: ") and f"\ncore: {bar['core']}\n" in text
+
+            # Dragging pans by the distance moved, keeping the zoom.
+            t0, t1 = page.evaluate("profilerView.range()")
+            page.mouse.move(box["x"] + 700, box["y"] + 30)
+            page.mouse.down()
+            page.mouse.move(box["x"] + 500, box["y"] + 30, steps=5)
+            page.mouse.up()
+            u0, u1 = page.evaluate("profilerView.range()")
+            assert u1 - u0 == pytest.approx(t1 - t0) and u0 - t0 == pytest.approx(
+                200 / (box["width"] - 150) * (t1 - t0)
+            )
+            page.mouse.move(box["x"] + 700, box["y"] + 30, steps=5)
+            page.mouse.down()
+            page.mouse.move(box["x"] + 900, box["y"] + 30, steps=5)
+            page.mouse.up()
+            page.mouse.move(box["x"] + bar["x"] + bar["w"] / 2, box["y"] + bar["y"] + bar["h"] / 2)
+            tooltip.wait_for(state="visible")
+
+            shot = tmp_path / "profiler.png"
+            bottom = page.evaluate(
+                "Math.max(...['canvas', 'tooltip'].map(id => document.getElementById(id).getBoundingClientRect().bottom))"
+            )
+            page.screenshot(path=str(shot), clip={"x": 0, "y": 0, "width": 1400, "height": bottom + 8})
+            assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+            if os.environ.get("LOLIGO_UPDATE_DOCS") == "1":
+                (ROOT / "docs" / "images").mkdir(parents=True, exist_ok=True)
+                shutil.copyfile(shot, ROOT / "docs" / "images" / "profiler.png")
         finally:
             stop.set()
             engine.join(30)
-
-    # Frame on one AnimationPlayer::update, then hover one of its kernels: the tooltip names it.
-    page.evaluate(
-        """() => {
-             const p = profilerView.drawnBars().find(b => b.name === 'AnimationPlayer::update');
-             const [t0, t1] = profilerView.range(), box = document.getElementById('canvas').getBoundingClientRect();
-             const us = x => t0 + (x - 150) / (box.width - 150) * (t1 - t0);
-             const a = us(p.x), b = us(p.x + p.w), pad = (b - a) * 0.05;
-             profilerView.setRange(a - pad, b + pad);
-           }"""
-    )
-    page.wait_for_timeout(200)
-    bar = page.evaluate(
-        "profilerView.drawnBars().filter(b => b.name === 'animation_player_kernel').sort((a, b) => b.w - a.w)[0]"
-    )
-    assert bar["w"] > 3
-    box = page.locator("#canvas").bounding_box()
-    page.mouse.move(box["x"] + bar["x"] + bar["w"] / 2, box["y"] + bar["y"] + bar["h"] / 2)
-    tooltip = page.locator("#tooltip")
-    tooltip.wait_for(state="visible")
-    text = tooltip.text_content()
-    assert text.startswith("animation_player_kernel\nduration: ") and f"\ncore: {bar['core']}\n" in text
-
-    # Dragging pans by the distance moved, keeping the zoom.
-    t0, t1 = page.evaluate("profilerView.range()")
-    page.mouse.move(box["x"] + 700, box["y"] + 30)
-    page.mouse.down()
-    page.mouse.move(box["x"] + 500, box["y"] + 30, steps=5)
-    page.mouse.up()
-    u0, u1 = page.evaluate("profilerView.range()")
-    assert u1 - u0 == pytest.approx(t1 - t0) and u0 - t0 == pytest.approx(200 / (box["width"] - 150) * (t1 - t0))
-    page.mouse.move(box["x"] + 700, box["y"] + 30, steps=5)
-    page.mouse.down()
-    page.mouse.move(box["x"] + 900, box["y"] + 30, steps=5)
-    page.mouse.up()
-    page.mouse.move(box["x"] + bar["x"] + bar["w"] / 2, box["y"] + bar["y"] + bar["h"] / 2)
-    tooltip.wait_for(state="visible")
-
-    shot = tmp_path / "profiler.png"
-    bottom = page.evaluate("document.getElementById('canvas').getBoundingClientRect().bottom")
-    page.screenshot(path=str(shot), clip={"x": 0, "y": 0, "width": 1400, "height": bottom + 8})
-    assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    if os.environ.get("LOLIGO_UPDATE_DOCS") == "1":
-        (ROOT / "docs" / "images").mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(shot, ROOT / "docs" / "images" / "profiler.png")
 
     # The trace written by the same run opens in the file viewer.
     page.goto(viewer(str(trace)))
