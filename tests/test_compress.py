@@ -111,3 +111,26 @@ def test_single_sample_and_static_clips_compress_to_constants():
         compressed = compress(clip)
         assert compressed.layout.num_tracks == 0
         assert measure_error(clip, compressed.decompress()).max <= THRESHOLD
+
+
+def test_bitsquid_profile_reports_its_object_space_error_honestly():
+    clip = shared_clip("49_15")
+    compressed = compress(clip, profile="bitsquid", error=THRESHOLD)
+    assert compressed.profile == "bitsquid"
+    error = measure_error(clip, compressed.decompress()).max
+    # The post's 10-bit quaternions cannot reach 0.01 cm at a 3 cm shell on CMU clips (0.4-0.9 cm floor).
+    assert 1e-3 < error < 2e-2
+    layout = compressed.layout
+    assert np.all(layout.time_bits[layout.n_keys > 0] == 16)
+    # A looser local threshold removes most keys.
+    loose = compress(clip, profile="bitsquid", error=0.01)
+    assert loose.layout.n_keys.sum() < 0.2 * layout.n_keys.sum()
+
+
+def test_bitsquid_profile_rejects_values_outside_its_range_naming_the_track():
+    sk = Skeleton(["root", "arm"], [-1, 0])
+    tr = np.zeros((4, 2, 3))
+    tr[:, 1, 0] = [0.0, 5.0, 12.0, 3.0]  # 12 m: outside -10..10 m
+    rot = np.tile([0.0, 0.0, 0.0, 1.0], (4, 2, 1))
+    with pytest.raises(CompressionError, match="'arm' translation.*12"):
+        compress(Clip(sk, 30.0, rot, tr), profile="bitsquid")

@@ -27,36 +27,33 @@ def segment_of(times: np.ndarray, lo: int, hi: int, x: float) -> int:
 
 
 @njit(nogil=True, cache=True)
-def eval_segment(times: np.ndarray, values: np.ndarray, i: int, x: float, rotation: bool, out: np.ndarray) -> None:
-    """Write into ``out (C,)`` the curve of points ``times (n,)``, ``values (n, C)`` at ``x`` in segment ``i``."""
-    n = times.shape[0]
+def hermite4(
+    times: np.ndarray, values: np.ndarray, im: int, i0: int, i1: int, ip: int, x: float, rotation: bool,
+    out: np.ndarray,
+) -> None:  # fmt: skip
+    """Write into ``out (C,)`` the segment from point ``i0`` to ``i1`` at ``x``, with neighbours ``im`` and ``ip``
+    (``-1`` where there is none: the tangent is one-sided there); rows of ``times (n,)`` and ``values (n, C)``."""
     c = values.shape[1]
-    if n == 1:
-        for k in range(c):
-            out[k] = values[0, k]
-        return
-    t0 = times[i]
-    t1 = times[i + 1]
-    has_prev = i > 0
-    has_next = i + 2 < n
     s1 = 1.0
     sm = 1.0
     sp = 1.0
     if rotation:
         d = 0.0
         for k in range(c):
-            d += values[i, k] * values[i + 1, k]
+            d += values[i0, k] * values[i1, k]
         s1 = -1.0 if d < 0.0 else 1.0
-        if has_prev:
+        if im >= 0:
             d = 0.0
             for k in range(c):
-                d += values[i, k] * values[i - 1, k]
+                d += values[i0, k] * values[im, k]
             sm = -1.0 if d < 0.0 else 1.0
-        if has_next:
+        if ip >= 0:
             d = 0.0
             for k in range(c):
-                d += s1 * values[i + 1, k] * values[i + 2, k]
+                d += s1 * values[i1, k] * values[ip, k]
             sp = -s1 if d < 0.0 else s1
+    t0 = times[i0]
+    t1 = times[i1]
     dt = t1 - t0
     u = (x - t0) / dt
     u2 = u * u
@@ -66,11 +63,22 @@ def eval_segment(times: np.ndarray, values: np.ndarray, i: int, x: float, rotati
     h01 = -2.0 * u3 + 3.0 * u2
     h11 = u3 - u2
     for k in range(c):
-        d0 = values[i, k]
-        d1 = s1 * values[i + 1, k]
-        m0 = (d1 - sm * values[i - 1, k]) / (t1 - times[i - 1]) if has_prev else (d1 - d0) / dt
-        m1 = (sp * values[i + 2, k] - d0) / (times[i + 2] - t0) if has_next else (d1 - d0) / dt
+        d0 = values[i0, k]
+        d1 = s1 * values[i1, k]
+        m0 = (d1 - sm * values[im, k]) / (t1 - times[im]) if im >= 0 else (d1 - d0) / dt
+        m1 = (sp * values[ip, k] - d0) / (times[ip] - t0) if ip >= 0 else (d1 - d0) / dt
         out[k] = h00 * d0 + h10 * dt * m0 + h01 * d1 + h11 * dt * m1
+
+
+@njit(nogil=True, cache=True)
+def eval_segment(times: np.ndarray, values: np.ndarray, i: int, x: float, rotation: bool, out: np.ndarray) -> None:
+    """Write into ``out (C,)`` the curve of points ``times (n,)``, ``values (n, C)`` at ``x`` in segment ``i``."""
+    n = times.shape[0]
+    if n == 1:
+        for k in range(values.shape[1]):
+            out[k] = values[0, k]
+        return
+    hermite4(times, values, i - 1 if i > 0 else -1, i, i + 1, i + 2 if i + 2 < n else -1, x, rotation, out)
 
 
 @njit(nogil=True, cache=True)
