@@ -359,6 +359,11 @@ BAD = [
     (lambda t: t.replace("clip = {", "track_list = {"), "/track_list", "read_acl_tracks"),
     (lambda t: t.replace("tracks = [", "bones2 = ["), "/bones2", "unknown field"),
     (lambda t: t.split("tracks = [")[0], "/", "missing field 'tracks'"),
+    (
+        lambda t: t.replace("num_samples = 3", "num_samples = 1000000000").split("tracks = [")[0] + "tracks = [ ]",
+        "/clip/num_samples",
+        "no track holds any",
+    ),  # fmt: skip
 ]
 
 

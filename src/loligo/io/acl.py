@@ -29,6 +29,7 @@ import os
 import re
 from collections.abc import Callable
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 
@@ -59,6 +60,8 @@ _BIND_FIELDS = {"bind_rotation": 4, "bind_translation": 3, "bind_scale": 3}
 _LIST_TRACK_KEYS = {"name", "type", "data"} | _LIST_TRACK_FLOATS | _LIST_TRACK_INTS | set(_BIND_FIELDS)
 _NUMBER_TYPES = (int, float)  # bool is a subclass of int: compared by exact type
 _HEX_RE = re.compile(r"[0-9A-Fa-f]{1,16}")
+_MAX_UNBACKED_BONE_SAMPLES = 2**20
+_KINDS = {"clip": ("clip", "read_acl_clip"), "track_list": ("track list", "read_acl_tracks")}
 
 
 class _Document:
@@ -73,7 +76,7 @@ class _Document:
             raise FormatError(f"cannot read the file: {exc.strerror}", source=self.source) from None
         self.hex_bits = 0  # 64 or 32 once the header says is_binary_exact
 
-    def fail(self, pointer: str, msg: str) -> None:
+    def fail(self, pointer: str, msg: str) -> NoReturn:
         raise FormatError(msg, source=self.source, where=pointer or "/")
 
     def object(self, value: object, pointer: str, known: set[str]) -> dict:
@@ -196,16 +199,12 @@ class _Document:
         if not isinstance(root, dict):
             self.fail("", f"expected an object, found {_kind(root)}")
         self.version()
-        other = {"clip": "track_list", "track_list": "clip"}[wanted]
-        reader = {"clip": "read_acl_clip", "track_list": "read_acl_tracks"}
+        other = "track_list" if wanted == "clip" else "clip"
         if wanted not in root:
             if other in root:
-                what = "clip" if other == "clip" else "track list"
-                self.fail(
-                    f"/{other}",
-                    f"this is an ACL {what}, not a {wanted.replace('_', ' ')}: read it with {reader[other]}",
-                )
-            self.fail("", f"missing field {wanted!r}: expected an ACL {wanted.replace('_', ' ')} file")
+                what, reader = _KINDS[other]
+                self.fail(f"/{other}", f"this is an ACL {what}, not a {_KINDS[wanted][0]}: read it with {reader}")
+            self.fail("", f"missing field {wanted!r}: expected an ACL {_KINDS[wanted][0]} file")
         if other in root:
             self.fail(f"/{other}", "a file holds a clip or a track list, not both")
         known = _ROOT_KEYS - {"track_list"} if wanted == "clip" else {"version", "settings", "track_list", "tracks"}
@@ -241,11 +240,7 @@ def _clip(doc: _Document, unit: float) -> Clip:
 
     names, parents, bind = _read_bones(doc, unit)
     index = {n: i for i, n in enumerate(names)}
-    b = len(names)
-    rotations = np.zeros((num_samples, b, 4))
-    rotations[..., 3] = 1.0
-    translations = np.zeros((num_samples, b, 3))
-    scales = np.ones((num_samples, b, 3))
+    sub_tracks: dict[tuple[str, int], np.ndarray] = {}
     seen: dict[str, int] = {}
     for t, track in enumerate(doc.array(doc.require(root, "tracks", ""), "/tracks")):
         ptr = f"/tracks/{t}"
@@ -259,11 +254,27 @@ def _clip(doc: _Document, unit: float) -> Clip:
         i = index[name]
         if "rotations" in track:
             q = doc.rows(track["rotations"], f"{ptr}/rotations", 4, num_samples)
-            rotations[:, i] = _unit(doc, q, lambda s, ptr=ptr: f"{ptr}/rotations/{s}")
+            sub_tracks["rotations", i] = _unit(doc, q, lambda s, ptr=ptr: f"{ptr}/rotations/{s}")
         if "translations" in track:
-            translations[:, i] = doc.rows(track["translations"], f"{ptr}/translations", 3, num_samples) * unit
+            sub_tracks["translations", i] = (
+                doc.rows(track["translations"], f"{ptr}/translations", 3, num_samples) * unit
+            )
         if "scales" in track:
-            scales[:, i] = doc.rows(track["scales"], f"{ptr}/scales", 3, num_samples)
+            sub_tracks["scales", i] = doc.rows(track["scales"], f"{ptr}/scales", 3, num_samples)
+    # Rows in the file vouch for num_samples; without any, a huge count would allocate without bound.
+    if not sub_tracks and num_samples * len(names) > _MAX_UNBACKED_BONE_SAMPLES:
+        doc.fail(
+            "/clip/num_samples",
+            f"{num_samples} samples but no track holds any: expected a sample count that the data has",
+        )
+    b = len(names)
+    rotations = np.zeros((num_samples, b, 4))
+    rotations[..., 3] = 1.0
+    translations = np.zeros((num_samples, b, 3))
+    scales = np.ones((num_samples, b, 3))
+    arrays = {"rotations": rotations, "translations": translations, "scales": scales}
+    for (key, i), samples in sub_tracks.items():
+        arrays[key][:, i] = samples
 
     skeleton = _checked(doc, "/bones", lambda: Skeleton(names, parents, *bind))
     name = head.get("name") or Path(doc.source).name.removesuffix(".acl.sjson")
