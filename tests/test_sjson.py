@@ -312,3 +312,19 @@ def test_acl_clips_round_trip_through_the_writer(path):
 def test_the_package_does_not_import_numpy():
     code = "import sys, loligo.sjson; print('numpy' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout == "False\n"
+
+
+def test_bench_command_prints_one_json_object(tmp_path):
+    from typer.testing import CliRunner
+
+    from loligo.cli.main import app
+
+    clip = ACL / "82_01.acl.sjson"
+    result = CliRunner().invoke(app, ["bench", "sjson", str(clip), "--repeats", "1", "--peer-repeats", "1", "--json"])
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.stdout)
+    (row,) = report["rows"]
+    assert row["file"] == clip.name and row["mb"] == clip.stat().st_size / 1e6
+    assert row["loligo_mb_s"] > 0 and row["json_mb_s"] > 0 and row["peer_mb_s"] > 0 and row["speedup_vs_peer"] > 0
+    missing = CliRunner().invoke(app, ["bench", "sjson", str(tmp_path / "none.sjson")])
+    assert missing.exit_code == 2 and "no such file" in missing.output
