@@ -164,3 +164,14 @@ def test_reproduces_acl_error_on_its_decoded_clips(name: str) -> None:
         assert 1.02 < matrix.max / acl.max < 1.08
     else:
         assert matrix.max == pytest.approx(acl.max, rel=1e-9)
+
+
+def test_zero_and_negative_scales_stay_finite_in_both_compositions() -> None:
+    rng = np.random.default_rng(6)
+    scale = np.ones((4, 3, 3))
+    scale[:, 0] = [[0.0, -1.0, 1.0], [-0.5, 0.0, 2.0], [0.0, 0.0, 0.0], [-1.0, -1.0, -1.0]]
+    a = _random_clip(rng, 4, [-1, 0, 1], scale)
+    b = _random_clip(rng, 4, [-1, 0, 1], scale)
+    for composition in ("matrix", "qvv"):
+        assert np.all(np.isfinite(measure_error(a, b, composition=composition).errors))
+        assert measure_error(a, a, composition=composition).max == 0.0

@@ -217,7 +217,8 @@ def _qvv_object_space(rot: np.ndarray, tr: np.ndarray, sc: np.ndarray, parents: 
             m = compose_matrices(prot[negative], ptr[negative], psc[negative]) @ compose_matrices(
                 child[0][negative], child[1][negative], child[2][negative]
             )
-            axes = m[:, :3, :3] / np.linalg.norm(m[:, :3, :3], axis=1, keepdims=True)
+            lengths = np.linalg.norm(m[:, :3, :3], axis=1, keepdims=True)
+            axes = m[:, :3, :3] / np.where(lengths > 0.0, lengths, 1.0)  # a zero scale leaves a zero axis
             axes *= np.where(sc[:, b][negative] < 0.0, -1.0, 1.0)[:, None, :]
             rot[negative, b] = matrix_to_quat(axes)
             tr[negative, b] = m[:, :3, 3]
