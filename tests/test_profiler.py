@@ -101,6 +101,10 @@ def test_frames_count_up_share_markers_and_carry_counters() -> None:
     assert [f.index for f in frames] == [0, 1, 2]
     assert frames[0].end_ns == frames[1].start_ns and frames[1].end_ns == frames[2].start_ns
     assert [[c[0], c[2]] for f in frames for c in f.threads[0].counters] == [["bones", 90000 + i] for i in range(3)]
+    rec.counter("joints", np.int64(3))  # NumPy scalars become floats that JSON can carry
+    with pytest.raises(ValueError, match="counter 'bad': expected a finite number, got nan"):
+        rec.counter("bad", float("nan"))
+    assert rec.frame_end().threads[0].counters[0][2] == 3.0
     rec.enable()  # starts over
     assert rec.frame_end().index == 0
 

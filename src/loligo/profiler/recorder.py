@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ctypes
 import functools
+import math
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -180,8 +181,15 @@ class Recorder:
         return decorate
 
     def counter(self, name: str, value: float) -> None:
-        """Record ``value`` for counter ``name`` now, on this thread (e.g. ``counter("bones", 90000)``)."""
+        """Record ``value`` for counter ``name`` now, on this thread (e.g. ``counter("bones", 90000)``).
+
+        Any real number (NumPy scalars too) is stored as a float; NaN and infinities raise ValueError, since
+        neither JSON nor the trace viewers can carry them.
+        """
         if self.enabled:
+            value = float(value)
+            if not math.isfinite(value):
+                raise ValueError(f"counter {name!r}: expected a finite number, got {value}")
             self._buffer().counters.append((name, perf_counter_ns(), value))
 
     def set_thread_name(self, name: str) -> None:
