@@ -12,7 +12,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from loligo.errors import FormatError
+from loligo.errors import FormatError, LoligoError
 from loligo.profiler import Recorder
 from loligo.profiler.chrome_trace import chrome_trace, load_chrome_trace, write_chrome_trace
 from loligo.profiler.workload import run_workload
@@ -152,6 +152,13 @@ def test_cli_demo_workload_writes_a_trace_and_view_rejects_a_bad_one(tmp_path: P
     events = load_chrome_trace(out)
     assert sum(e["name"] == "animation_player_kernel" for e in events) == 50
     check_nesting(events)
+
+    nowhere = tmp_path / "missing" / "out.json"
+    refused = _loligo("profile", "demo-workload", "--frames", "1", "--profile", str(nowhere))
+    assert refused.returncode == 2
+    assert refused.stderr.strip() == f"error: {nowhere}: cannot write: the folder does not exist"
+    with pytest.raises(LoligoError, match=r"missing/out.json: cannot write: No such file or directory"):
+        write_chrome_trace(nowhere, [])
 
     bad = tmp_path / "bad.json"
     bad.write_text('{"traceEvents": [{"ph": "X"}]}')

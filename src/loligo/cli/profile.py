@@ -15,6 +15,7 @@ from rich.table import Table
 from loligo import profiler
 from loligo.bench import profiler_bench
 from loligo.cli.apps import app, bench_app
+from loligo.errors import LoligoError
 from loligo.profiler.viewer import EventStore, StreamRelay, ViewerServer, file_store
 from loligo.profiler.workload import run_workload
 
@@ -75,6 +76,8 @@ def demo_workload(
     profile: Path | None = typer.Option(None, "--profile", help="Write the run as a Chrome trace JSON file."),
 ) -> None:
     """Run a small multi-threaded frame loop shaped like the engine's (NumPy kernels in nested scopes)."""
+    if profile and not profile.resolve().parent.is_dir():
+        raise LoligoError(f"{profile}: cannot write: the folder does not exist")  # say so before the run, not after
     with profiler.session(port=profile_port, trace_path=profile) as run:
         if run.port is not None:
             print(f"profiler stream on 127.0.0.1:{run.port}", flush=True)

@@ -13,7 +13,7 @@ import os
 from collections.abc import Iterable
 from typing import Any
 
-from loligo.errors import FormatError
+from loligo.errors import FormatError, LoligoError
 from loligo.io.atomic import atomic_write
 from loligo.profiler.recorder import Frame
 
@@ -86,8 +86,11 @@ def chrome_trace(frames: Iterable[Frame], pid: int | None = None) -> dict[str, A
 def write_chrome_trace(path: str | os.PathLike[str], frames: Iterable[Frame], pid: int | None = None) -> None:
     """Write the frames as a Chrome trace JSON file (atomically: a failure leaves no partial file)."""
     trace = chrome_trace(frames, pid)
-    with atomic_write(path) as f:
-        json.dump(trace, f, separators=(",", ":"))
+    try:
+        with atomic_write(path) as f:
+            json.dump(trace, f, separators=(",", ":"))
+    except OSError as exc:
+        raise LoligoError(f"{os.fspath(path)}: cannot write: {exc.strerror or exc}") from None
 
 
 def _number(value: object) -> bool:
