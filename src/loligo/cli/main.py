@@ -31,6 +31,7 @@ def _register() -> None:
     from loligo.cli import bench_serialize  # noqa: F401
     from loligo.cli import bench_sjson  # noqa: F401
     from loligo.cli import clips  # noqa: F401
+    from loligo.cli import compress  # noqa: F401
     from loligo.cli import profile  # noqa: F401
 
 
