@@ -17,6 +17,7 @@ import numpy as np
 from loligo.anim.clip import Clip, TrackKind
 from loligo.anim.offline.bitpack import bit_length
 from loligo.anim.offline.objspace import shell_vertices, vertex_errors
+from loligo.anim.offline.packing import range_bits
 from loligo.anim.offline.quantize import grid_indices, smallest_three_encode, step_code
 from loligo.anim.offline.tracks import EncodedTrack
 from loligo.anim.runtime.formats import (
@@ -144,7 +145,7 @@ def track_bits(enc: EncodedTrack) -> int:
     q = enc.fields
     n, c = q.shape
     qmin = q.min(axis=0)
-    rbits = bit_length(q.max(axis=0) - qmin)
+    rbits = range_bits(q)
     lbits = bit_length(rbits)
     pad = -n % SEGMENT
     segs = np.concatenate((q, np.repeat(q[-1:], pad, axis=0))).reshape(-1, SEGMENT, c)

@@ -40,12 +40,20 @@ def write_header(parents: np.ndarray, kinds: np.ndarray, constants: Constants, t
                 w.add(t.reference_fields, [2] + [REFERENCE_BITS] * 3)
             w.add(t.step_code, 16)
             qmin = t.fields.min(axis=0)
-            for c, rb in enumerate(bit_length(t.fields.max(axis=0) - qmin)):
+            for c, rb in enumerate(range_bits(t.fields)):
                 w.signed(int(qmin[c]))
                 w.add(int(rb), 6)
         else:
             w.add(t.fields.shape[0] - 1, 16)
     return w.to_bytes()
+
+
+def range_bits(q: np.ndarray) -> np.ndarray:
+    """Bits of each component's index range over a GRID track ``q (S, C)``; at least 1 for the first, so
+    that every segment record takes bits and a file's sample count is bounded by its stream's size."""
+    rbits = bit_length(q.max(axis=0) - q.min(axis=0))
+    rbits[0] = max(rbits[0], 1)
+    return rbits
 
 
 def _key_widths(t: EncodedTrack) -> list[int]:
@@ -72,7 +80,7 @@ def _grid_records(t: EncodedTrack) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     q = t.fields
     n, c = q.shape
     qmin = q.min(axis=0)
-    rbits = bit_length(q.max(axis=0) - qmin)
+    rbits = range_bits(q)
     lbits = bit_length(rbits)
     seg = np.arange(n) // SEGMENT
     n_seg = int(seg[-1]) + 1

@@ -14,7 +14,7 @@ from loligo.anim.clip import Clip
 from loligo.anim.runtime.bits import padded
 from loligo.anim.runtime.decode import evaluate, evaluate_window
 from loligo.anim.runtime.jumps import JumpFrame, jump_for, parse_jumps
-from loligo.anim.runtime.layout import TrackLayout, parse_header
+from loligo.anim.runtime.layout import GRID, SEGMENT, TrackLayout, parse_header
 from loligo.anim.runtime.stream import StreamState
 from loligo.anim.skeleton import Skeleton
 from loligo.errors import FormatError
@@ -91,6 +91,9 @@ class CompressedClip:
         self._source = source
         if self.layout.parents.shape[0] != b:
             raise bad(f"the track table has {self.layout.parents.shape[0]} bones, the names {b}")
+        # Every GRID segment record takes at least 2 bits: a sample count beyond that is damage, not a clip.
+        if np.any(self.layout.encoding == GRID) and self.num_samples > 8 * self.stream_bits + SEGMENT:
+            raise bad(f"{self.num_samples} samples cannot fit a stream of {self.stream_bits} bits")
         self.decode_keys()  # a damaged stream is found at load, not during playback
         _ = self.jump_frames
 
