@@ -54,6 +54,9 @@ SMALL_CLIPS = sorted(
         ('"text"', "text"),
         ("-12.5e-1", -1.25),
         ("a = 1 a = 2", {"a": 2}),  # duplicate keys: the last wins, like json
+        # Long runs of whitespace and comments take linear time (a regex that backtracks into them would hang).
+        (" " * 5000 + "[1]" + "\n" * 5000, [1]),
+        ("//\n" * 5000 + "a" + " " * 5000 + "= 1" + " /**/" * 5000, {"a": 1}),
     ],
 )
 def test_grammar(text, expected):
@@ -68,6 +71,7 @@ def test_grammar(text, expected):
         ("a = [,]", 1, 6, "expected a value or ']'"),
         ("a = {,}", 1, 6, "expected a key or '}'"),
         ("a = 1\nb", 2, 2, "expected '=' or ':' after the key, found end of document"),
+        ("name 1", 1, 6, "expected '=' or ':' after the key, found '1'"),
         ("a = 1\n}", 2, 1, "expected ',', end of document or a key, found '}'"),
         ("a = hello", 1, 5, "expected a value, found 'hello' (strings need quotes)"),
         ("a = [1 2", 1, 9, "expected ',', ']' or a value, found end of document"),
@@ -92,6 +96,7 @@ def test_grammar(text, expected):
         ("a = 1 / 2", 1, 7, "expected '//' or '/*'"),
         ("a =\f1", 1, 4, "expected a value, found '\\x0c'"),
         ("a = [1 \u00a02]", 1, 8, "found '\\xa0'"),
+        (" " * 5000 + "a" + " " * 5000 + "[", 1, 10002, "expected '=' or ':' after the key, found '['"),
     ],
 )
 def test_errors_name_the_place_and_what_was_expected(text, line, column, message):

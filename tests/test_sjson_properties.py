@@ -80,7 +80,7 @@ TOKENS = st.sampled_from(
         '"\\ud83d\\ude00"', '"\\x"', '"""raw"""', '"""', '"', "/* c */", "//c\n", "/", "#", "\f", "NaN",
     ]
 )  # fmt: skip
-GLUE = st.sampled_from(["", "", " ", "\n", "\t", "\r\n"])
+GLUE = st.sampled_from(["", "", " ", "\n", "\t", "\r\n", " " * 40, "\n\t" * 20])
 REJECTED = object()
 soup = st.lists(st.tuples(TOKENS, GLUE), max_size=30).map(lambda pairs: "".join(t + g for t, g in pairs))
 

@@ -130,17 +130,14 @@ def parse(text: str, source: str = "<string>", object_pairs_hook: PairsHook | No
     frames: list[_Frame] = []
     token = advance(0)
     kind = token[0]
-    if kind == _END:
-        return make_object([])
-    if kind in (_STRING, _WORD):
-        following = advance(token[3])
-        if following[0] == "=":
-            root = _Frame(True, _END)
-            root.key = token[1]
-            frames.append(root)
-            token = advance(following[3])
-            kind = token[0]
-    want_value = True  # `token` must start a value (root, after 'key =', or an array element)
+    # The root is a brace-less object if it is empty or starts with a key: a string followed by '=' or ':',
+    # or a word that is not a literal (so that a missing '=' is reported as such).
+    braceless = kind == _END or (kind == _WORD and token[1] not in LITERALS)
+    if kind in (_STRING, _WORD) and not braceless:
+        braceless = advance(token[3])[0] == "="
+    if braceless:
+        frames.append(_Frame(True, _END))
+    want_value = not braceless  # `token` must start a value (the root, after 'key =', or an array element)
 
     while True:
         if want_value:

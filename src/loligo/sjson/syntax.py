@@ -6,20 +6,21 @@ import re
 
 #: JSON whitespace only: form feed, vertical tab, NBSP and friends are errors, as in JSON.
 WHITESPACE = r"[ \t\n\r]"
-LINE_COMMENT = r"//[^\n]*"
+LINE_COMMENT = r"//[^\n]*+"
 BLOCK_COMMENT = r"/\*(?s:.*?)\*/"
-#: Whitespace and complete comments, any number of them.
-GAP = rf"(?:{WHITESPACE}+|{LINE_COMMENT}|{BLOCK_COMMENT})*"
+#: Whitespace and complete comments, any number of them. Possessive (`++`, `*+`): nothing that may follow starts
+#: with whitespace or '/', and backtracking into runs of whitespace would take exponential time.
+GAP = rf"(?:{WHITESPACE}++|{LINE_COMMENT}|{BLOCK_COMMENT})*+"
 
 #: A bare word: a key when followed by '=' or ':', else it must be one of the literals.
-IDENTIFIER = r"[A-Za-z_][A-Za-z0-9_\-]*"
+IDENTIFIER = r"[A-Za-z_][A-Za-z0-9_\-]*+"
 #: Characters that may not touch the end of a number or a literal (they would make it another token).
 WORD_CHAR = r"[A-Za-z0-9_\-]"
 NUMBER_TAIL = r"[A-Za-z0-9_.+\-]"
 #: Strict JSON number: no leading zeros, digits on both sides of '.', no '+' sign, no hex.
-NUMBER = r"-?(?:0|[1-9][0-9]*)(?:\.[0-9]+)?(?:[eE][+-]?[0-9]+)?"
+NUMBER = r"-?(?:0|[1-9][0-9]*+)(?:\.[0-9]++)?(?:[eE][+-]?[0-9]++)?"
 #: A JSON string, escapes unchecked (json's scanner checks them); raw strings are tried before this.
-STRING = r'"[^"\\]*(?:\\(?s:.)[^"\\]*)*"'
+STRING = r'"[^"\\]*+(?:\\(?s:.)[^"\\]*+)*+"'
 RAW_STRING = r'"""(?s:.*?)"""'
 RAW_QUOTE = '"""'
 

@@ -21,7 +21,7 @@ import re
 from loligo.sjson.syntax import GAP, IDENTIFIER, NUMBER, NUMBER_TAIL, RAW_STRING, STRING, WHITESPACE, WORD_CHAR
 
 _TOKEN_RE = re.compile(
-    rf"""{WHITESPACE}*(?:
+    rf"""{WHITESPACE}*+(?:
         (?P<key>{IDENTIFIER}){WHITESPACE}*[=:]
       | (?P<close>[\]}}])
       | (?P<raw>{RAW_STRING})
