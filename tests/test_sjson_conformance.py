@@ -10,6 +10,8 @@ import pytest
 from conftest import DATA
 
 from loligo import sjson
+from loligo.sjson.parser import parse
+from loligo.sjson.translate import to_json
 
 SUITE = DATA / "JSONTestSuite" / "test_parsing"
 CASES = sorted(SUITE.glob("*.json"))
@@ -64,7 +66,13 @@ def test_the_suite_is_complete():
 @pytest.mark.parametrize("path", [p for p in CASES if p.name.startswith("y_")], ids=lambda p: p.name)
 def test_accepted_documents_read_as_json_reads_them(path):
     data = path.read_bytes()
-    assert _same(sjson.loads(data), json.loads(data))
+    expected = json.loads(data)
+    assert _same(sjson.loads(data), expected)
+    # loads hands plain JSON to json itself; the SJSON paths must read it the same way.
+    text = data.decode("utf-8")
+    assert _same(parse(text), expected)
+    json_text = to_json(text)
+    assert json_text is not None and _same(json.loads(json_text), expected)
 
 
 @pytest.mark.parametrize("path", [p for p in CASES if p.name.startswith("n_")], ids=lambda p: p.name)

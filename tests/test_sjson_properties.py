@@ -69,7 +69,11 @@ def test_loads_of_dumps_is_the_value(value, indent, sort_keys):
 @given(json_values(huge_integers=False), st.sampled_from([None, 1, "\t"]), st.booleans())
 def test_plain_json_reads_as_json_loads_reads_it(value, indent, ensure_ascii):
     text = json.dumps(value, indent=indent, ensure_ascii=ensure_ascii)
-    assert _same(sjson.loads(text), json.loads(text))
+    expected = json.loads(text)
+    assert _same(sjson.loads(text), expected)
+    # loads hands plain JSON to json itself; the SJSON paths must read it the same way.
+    assert _same(parse(text), expected)
+    assert _same(json.loads(to_json(text)), expected)
 
 
 # Token soup: fragments of SJSON, valid and invalid, glued with or without whitespace and comments.

@@ -24,6 +24,12 @@ def loads(s: str | bytes | bytearray, *, object_pairs_hook: PairsHook | None = N
         raise TypeError(f"the SJSON document must be str, bytes or bytearray, not {type(s).__name__}")
     if s.startswith(BOM):
         s = " " + s[1:]  # a space keeps every position (and so every error column) unchanged
+    try:
+        # Plain JSON is read by json itself (so exactly as json.loads reads it); SJSON fails at its first '=',
+        # bare key or comment, usually within a few characters.
+        return json.loads(s, object_pairs_hook=object_pairs_hook, parse_constant=_refuse_constant)
+    except (ValueError, RecursionError):
+        pass
     for commas_after_numbers in (False, True):
         json_text = to_json(s, commas_after_numbers)
         if json_text is None:
@@ -47,6 +53,10 @@ def load(fp: IO[str] | IO[bytes], *, object_pairs_hook: PairsHook | None = None)
     """
     source = str(getattr(fp, "name", "<stream>"))
     return loads(fp.read(), object_pairs_hook=object_pairs_hook, source=source)
+
+
+def _refuse_constant(name: str) -> None:
+    raise ValueError(f"{name} is not a JSON number")
 
 
 def _decode_utf8(data: bytes, source: str) -> str:

@@ -22,7 +22,9 @@ from loligo.sjson.syntax import GAP, IDENTIFIER, NUMBER, NUMBER_TAIL, RAW_STRING
 
 _TOKEN_RE = re.compile(
     rf"""{WHITESPACE}*+(?:
-        (?P<key>{IDENTIFIER}){WHITESPACE}*[=:]
+        (?P<member>{IDENTIFIER}){WHITESPACE}*+[=:]{WHITESPACE}*+(?P<scalar>
+            {STRING}(?!")|{NUMBER}(?!{NUMBER_TAIL})|(?:true|false|null)(?!{WORD_CHAR}))
+      | (?P<key>{IDENTIFIER}){WHITESPACE}*[=:]
       | (?P<close>[\]}}])
       | (?P<raw>{RAW_STRING})
       | (?P<string>{STRING})
@@ -94,7 +96,12 @@ def to_json(text: str, commas_after_numbers: bool = True) -> str | None:
                 trailing_comma = False
                 pos = run.end()
                 continue
-        if kind == "key":
+        if kind == "scalar":  # `key = value` in one go, the common line of a configuration file
+            if after_value:
+                append(",")
+            append(f'"{token.group("member")}":{token.group(kind)}')
+            after_value = True
+        elif kind == "key":
             if after_value:
                 append(",")
             append(f'"{token.group(kind)}":')
