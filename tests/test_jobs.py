@@ -279,6 +279,44 @@ def test_nested_parallel_for_inside_jobs_does_not_deadlock(threads):
         assert within_deadline(js.wait, jobs) == [5 * 30] * 12
 
 
+def test_every_thread_waiting_inside_a_job_still_runs_the_jobs_their_jobs_need():
+    # Each outer job waits for `child`, whose parent sits in the queue and is waited for by nobody directly:
+    # with both threads inside outer jobs, only a waiter running any ready job avoids a deadlock.
+    with JobSystem(2) as js:
+
+        def outer(i: int) -> int:
+            parent = js.submit(lambda: i, name=f"parent{i}")
+            child = js.submit(lambda: 10 * i, name=f"child{i}", after=[parent])
+            return js.wait(child) + parent.result()
+
+        jobs = [js.submit(outer, i, name=f"outer{i}") for i in range(2)]
+        assert within_deadline(js.wait, jobs) == [0, 11]
+
+
+def test_many_jobs_with_nested_parallel_for_stay_shallow():
+    # A waiter prefers the chunks it waits for; taking other outer jobs first would nest them until RecursionError.
+    depth = threading.local()
+    deepest = [0]
+
+    @contextlib.contextmanager
+    def scope(name: str):
+        depth.value = getattr(depth, "value", 0) + 1
+        deepest[0] = max(deepest[0], depth.value)
+        try:
+            yield
+        finally:
+            depth.value -= 1
+
+    with JobSystem(2, scope=scope) as js:
+
+        def outer(i: int) -> int:
+            js.parallel_for(4, lambda start, stop: time.sleep(0.0001), grain=1, name=f"inner{i}")
+            return i
+
+        assert within_deadline(js.wait, [js.submit(outer, i) for i in range(400)]) == list(range(400))
+    assert 2 <= deepest[0] < 20
+
+
 def test_failure_in_a_nested_parallel_for_names_both_jobs():
     with JobSystem(2) as js:
 

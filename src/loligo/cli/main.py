@@ -28,6 +28,7 @@ def _root(
 
 def _register() -> None:
     # Each command module adds its commands to `app` or `bench_app` (loligo.cli.apps) when imported.
+    from loligo.cli import bench_jobs  # noqa: F401
     from loligo.cli import bench_serialize  # noqa: F401
     from loligo.cli import bench_sjson  # noqa: F401
     from loligo.cli import clips  # noqa: F401
