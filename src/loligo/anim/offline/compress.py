@@ -15,8 +15,8 @@ from loligo.errors import CompressionError
 # The search aims this far under the bound, so that float differences between metric implementations never
 # turn a verified clip into one that is over.
 TARGET_MARGIN = 0.999
-TIGHTEN = 0.9
-MAX_TIGHTEN = 12
+TIGHTEN = 0.98
+MAX_TIGHTEN = 40
 
 
 def _shell_array(shell: float | np.ndarray, n: int) -> np.ndarray:

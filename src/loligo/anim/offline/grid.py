@@ -13,10 +13,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from loligo.anim.clip import Clip, TrackKind
 from loligo.anim.offline.bitpack import bit_length
-from loligo.anim.offline.objspace import shell_vertices, vertex_errors
+from loligo.anim.offline.objspace import max_vertex_error
 from loligo.anim.offline.packing import range_bits
 from loligo.anim.offline.quantize import grid_indices, smallest_three_encode, step_code
 from loligo.anim.offline.tracks import EncodedTrack
@@ -50,6 +51,16 @@ class GridProblem:
     base_steps: np.ndarray  # (T,) grid step per unit of the common scale
     raw_vertices: np.ndarray  # (S, B, 4, 3)
     raw_object_rotations: np.ndarray | None
+
+    def rest_pose(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Local poses ``(S, B, 4|3|3)`` holding the defaults and the decoded constants."""
+        n_s, n_b = self.clip.num_samples, self.clip.num_bones
+        rot = np.zeros((n_s, n_b, 4))
+        rot[..., 3] = 1.0
+        pose = (rot, np.zeros((n_s, n_b, 3)), np.ones((n_s, n_b, 3)))
+        for (b, s), v in self.constants.items():
+            pose[s][:, b] = v
+        return pose
 
 
 def _object_rotations(local: np.ndarray, parents: np.ndarray) -> np.ndarray:
@@ -100,18 +111,14 @@ def _encode_rotation(target: np.ndarray, step: float, code: int) -> tuple[Encode
 def decode_with_steps(problem: GridProblem, steps: np.ndarray) -> tuple[list[EncodedTrack], tuple[np.ndarray, ...]]:
     """Encode every animated track at grid ``steps (T,)`` and return the encodings and the decoded local pose."""
     clip = problem.clip
-    n_s, n_b = clip.num_samples, clip.num_bones
-    rot = np.zeros((n_s, n_b, 4))
-    rot[..., 3] = 1.0
-    pose = (rot, np.zeros((n_s, n_b, 3)), np.ones((n_s, n_b, 3)))
-    for (b, s), v in problem.constants.items():
-        pose[s][:, b] = v
+    pose = problem.rest_pose()
+    rot = pose[0]
     raw = (problem.rotations, clip.translations, clip.scales)
     obj = np.empty_like(rot) if problem.closed_loop else None
     parents = clip.skeleton.parents
     encoded: list[EncodedTrack] = []
     j = 0
-    for b in range(n_b):
+    for b in range(clip.num_bones):
         p = parents[b]
         while j < len(problem.tracks) and problem.tracks[j][0] == b:
             s = problem.tracks[j][1]
@@ -134,10 +141,120 @@ def decode_with_steps(problem: GridProblem, steps: np.ndarray) -> tuple[list[Enc
     return encoded, pose
 
 
-def clip_error(problem: GridProblem, pose: tuple[np.ndarray, ...]) -> float:
-    """Largest object-space error (metres) of a decoded local pose against the raw clip."""
-    verts = shell_vertices(pose[0], pose[1], pose[2], problem.clip.skeleton.parents, problem.shell)
-    return float(vertex_errors(problem.raw_vertices, verts).max())
+@njit(nogil=True, cache=True)
+def _qmul(a, b, out):
+    out[0] = a[3] * b[0] + a[0] * b[3] + a[1] * b[2] - a[2] * b[1]
+    out[1] = a[3] * b[1] - a[0] * b[2] + a[1] * b[3] + a[2] * b[0]
+    out[2] = a[3] * b[2] + a[0] * b[1] - a[1] * b[0] + a[2] * b[3]
+    out[3] = a[3] * b[3] - a[0] * b[0] - a[1] * b[1] - a[2] * b[2]
+
+
+@njit(nogil=True, cache=True)
+def _normalize(q):
+    n = np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    if n > 0.0:
+        for k in range(4):
+            q[k] /= n
+    else:
+        q[:] = 0.0
+        q[3] = 1.0
+
+
+@njit(nogil=True, cache=True)
+def _reference(mean, bits, out):
+    """``smallest_three_decode(smallest_three_encode(mean))`` for one quaternion."""
+    idx = 0
+    for k in range(1, 4):
+        if abs(mean[k]) > abs(mean[idx]):
+            idx = k
+    sign = -1.0 if mean[idx] < 0.0 else 1.0
+    top = float((1 << bits) - 1)
+    total = 0.0
+    for k in range(4):
+        if k != idx:
+            v = min(max(mean[k] * sign * np.sqrt(2.0), -1.0), 1.0)
+            out[k] = (np.rint((v + 1.0) * 0.5 * top) / top * 2.0 - 1.0) * (1.0 / np.sqrt(2.0))
+            total += out[k] * out[k]
+    out[idx] = np.sqrt(max(0.0, 1.0 - total))
+
+
+@njit(nogil=True, cache=True)
+def _fast_pose(steps, tbone, tsub, rot, tr, sc, raw_rot, raw_tr, raw_sc, raw_obj, parents, closed):
+    """What ``decode_with_steps`` decodes, written into ``rot, tr, sc`` (which hold the constants); False when a
+    track's index range would need more than ``MAX_RANGE_BITS``. Same arithmetic, for the search loop only:
+    the final clip is always verified through the runtime decoder."""
+    n_s, n_b = rot.shape[0], rot.shape[1]
+    obj = np.empty((n_s, n_b, 4))
+    target = np.empty((n_s, 4))
+    conj = np.empty(4)
+    mean = np.empty(4)
+    ref = np.empty(4)
+    ref_conj = np.empty(4)
+    v = np.empty(4)
+    limit = float(1 << MAX_RANGE_BITS)
+    j = 0
+    for b in range(n_b):
+        p = parents[b]
+        while j < steps.shape[0] and tbone[j] == b:
+            s, step = tsub[j], steps[j]
+            j += 1
+            if s > 0:
+                dst = tr if s == 1 else sc
+                src = raw_tr if s == 1 else raw_sc
+                for c in range(3):
+                    lo, hi = np.inf, -np.inf
+                    for i in range(n_s):
+                        q = np.rint(src[i, b, c] / step)
+                        lo, hi = min(lo, q), max(hi, q)
+                        dst[i, b, c] = q * step
+                    if hi - lo >= limit:
+                        return False
+                continue
+            mean[:] = 0.0
+            for i in range(n_s):
+                if closed and p >= 0:
+                    conj[0], conj[1], conj[2], conj[3] = -obj[i, p, 0], -obj[i, p, 1], -obj[i, p, 2], obj[i, p, 3]
+                    _qmul(conj, raw_obj[i, b], target[i])
+                else:
+                    target[i] = raw_rot[i, b]
+                _normalize(target[i])
+                if i > 0 and np.sum(target[i] * target[i - 1]) < 0.0:
+                    target[i] = -target[i]
+                mean += target[i]
+            mean /= n_s
+            _normalize(mean)
+            _reference(mean, REFERENCE_BITS, ref)
+            ref_conj[0], ref_conj[1], ref_conj[2], ref_conj[3] = -ref[0], -ref[1], -ref[2], ref[3]
+            w_sum, w_min = 0.0, np.inf
+            for i in range(n_s):
+                _qmul(ref_conj, target[i].copy(), target[i])
+                w_sum += target[i, 3]
+            flip = -1.0 if w_sum / n_s < 0.0 else 1.0
+            for i in range(n_s):
+                target[i] *= flip
+                w_min = min(w_min, target[i, 3])
+            width = 3 if w_min > DROP_W_MIN else 4
+            for c in range(width):
+                lo, hi = np.inf, -np.inf
+                for i in range(n_s):
+                    q = np.rint(target[i, c] / step)
+                    lo, hi = min(lo, q), max(hi, q)
+                    target[i, c] = q * step
+                if hi - lo >= limit:
+                    return False
+            for i in range(n_s):
+                v[:] = target[i]
+                if width == 3:
+                    v[3] = np.sqrt(max(0.0, 1.0 - (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])))
+                _normalize(v)
+                _qmul(ref, v, rot[i, b])
+        if closed:
+            for i in range(n_s):
+                if p < 0:
+                    obj[i, b] = rot[i, b]
+                else:
+                    _qmul(obj[i, p], rot[i, b], obj[i, b])
+    return True
 
 
 def track_bits(enc: EncodedTrack) -> int:
@@ -164,28 +281,36 @@ def search(problem: GridProblem, target: float) -> np.ndarray:
     # A step so fine that a range needs more than MAX_RANGE_BITS is never useful.
     lo_scale, hi_scale = 1e-6, 1.0
 
-    def ok(steps: np.ndarray) -> tuple[bool, list[EncodedTrack]]:
-        encoded, pose = decode_with_steps(problem, steps)
-        fits = all(
-            int(bit_length(e.fields.max(axis=0) - e.fields.min(axis=0)).max()) <= MAX_RANGE_BITS for e in encoded
-        )
-        return fits and clip_error(problem, pose) <= target, encoded
+    clip = problem.clip
+    tbone = np.array([b for b, _ in problem.tracks], dtype=np.int64)
+    tsub = np.array([s for _, s in problem.tracks], dtype=np.int64)
+    pose0 = problem.rest_pose()
+    raw_obj = problem.raw_object_rotations if problem.closed_loop else problem.rotations
 
-    while ok(base * hi_scale)[0] and hi_scale < 1e6:
+    def ok(steps: np.ndarray) -> bool:
+        decoded = np.array([step_from_code(step_code(float(x))) for x in steps])
+        rot, tr, sc = (a.copy() for a in pose0)
+        if not _fast_pose(decoded, tbone, tsub, rot, tr, sc, problem.rotations, clip.translations, clip.scales,
+                          raw_obj, clip.skeleton.parents, problem.closed_loop):  # fmt: skip
+            return False
+        err = max_vertex_error(rot, tr, sc, clip.skeleton.parents, problem.shell, problem.raw_vertices, target)
+        return err <= target
+
+    while ok(base * hi_scale) and hi_scale < 1e6:
         lo_scale, hi_scale = hi_scale, hi_scale * 4.0
     for _ in range(BISECTION_STEPS):
         mid = np.sqrt(lo_scale * hi_scale)
-        if ok(base * mid)[0]:
+        if ok(base * mid):
             lo_scale = mid
         else:
             hi_scale = mid
     steps = base * lo_scale
-    _, encoded = ok(steps)
+    encoded, _ = decode_with_steps(problem, steps)
     order = np.argsort([-track_bits(e) for e in encoded], kind="stable")
     for factor in LOOSEN_FACTORS:
         for j in order:
             trial = steps.copy()
             trial[j] *= factor
-            if ok(trial)[0]:
+            if ok(trial):
                 steps = trial
     return steps

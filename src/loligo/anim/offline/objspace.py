@@ -8,6 +8,33 @@ from numba import njit
 
 
 @njit(nogil=True, cache=True)
+def _world_affine(rot, tr, sc, parents, s, world):
+    """Object-space 3x4 affine matrices of every bone at sample ``s`` into ``world (B, 3, 4)``."""
+    local = np.empty((3, 4))
+    for b in range(rot.shape[1]):
+        x, y, z, w = rot[s, b, 0], rot[s, b, 1], rot[s, b, 2], rot[s, b, 3]
+        local[0, 0] = (1 - 2 * (y * y + z * z)) * sc[s, b, 0]
+        local[0, 1] = 2 * (x * y - w * z) * sc[s, b, 1]
+        local[0, 2] = 2 * (x * z + w * y) * sc[s, b, 2]
+        local[1, 0] = 2 * (x * y + w * z) * sc[s, b, 0]
+        local[1, 1] = (1 - 2 * (x * x + z * z)) * sc[s, b, 1]
+        local[1, 2] = 2 * (y * z - w * x) * sc[s, b, 2]
+        local[2, 0] = 2 * (x * z - w * y) * sc[s, b, 0]
+        local[2, 1] = 2 * (y * z + w * x) * sc[s, b, 1]
+        local[2, 2] = (1 - 2 * (x * x + y * y)) * sc[s, b, 2]
+        for r in range(3):
+            local[r, 3] = tr[s, b, r]
+        p = parents[b]
+        if p < 0:
+            world[b] = local
+        else:
+            for r in range(3):
+                for c in range(4):
+                    v = world[p, r, 0] * local[0, c] + world[p, r, 1] * local[1, c] + world[p, r, 2] * local[2, c]
+                    world[b, r, c] = v + (world[p, r, 3] if c == 3 else 0.0)
+
+
+@njit(nogil=True, cache=True)
 def shell_vertices(
     rot: np.ndarray, tr: np.ndarray, sc: np.ndarray, parents: np.ndarray, shell: np.ndarray
 ) -> np.ndarray:
@@ -15,34 +42,36 @@ def shell_vertices(
     n_s, n_b = rot.shape[0], rot.shape[1]
     out = np.empty((n_s, n_b, 4, 3))
     world = np.empty((n_b, 3, 4))
-    local = np.empty((3, 4))
     for s in range(n_s):
+        _world_affine(rot, tr, sc, parents, s, world)
         for b in range(n_b):
-            x, y, z, w = rot[s, b, 0], rot[s, b, 1], rot[s, b, 2], rot[s, b, 3]
-            local[0, 0] = (1 - 2 * (y * y + z * z)) * sc[s, b, 0]
-            local[0, 1] = 2 * (x * y - w * z) * sc[s, b, 1]
-            local[0, 2] = 2 * (x * z + w * y) * sc[s, b, 2]
-            local[1, 0] = 2 * (x * y + w * z) * sc[s, b, 0]
-            local[1, 1] = (1 - 2 * (x * x + z * z)) * sc[s, b, 1]
-            local[1, 2] = 2 * (y * z - w * x) * sc[s, b, 2]
-            local[2, 0] = 2 * (x * z - w * y) * sc[s, b, 0]
-            local[2, 1] = 2 * (y * z + w * x) * sc[s, b, 1]
-            local[2, 2] = (1 - 2 * (x * x + y * y)) * sc[s, b, 2]
-            for r in range(3):
-                local[r, 3] = tr[s, b, r]
-            p = parents[b]
-            if p < 0:
-                world[b] = local
-            else:
-                for r in range(3):
-                    for c in range(4):
-                        v = world[p, r, 0] * local[0, c] + world[p, r, 1] * local[1, c] + world[p, r, 2] * local[2, c]
-                        world[b, r, c] = v + (world[p, r, 3] if c == 3 else 0.0)
             for r in range(3):
                 out[s, b, 0, r] = world[b, r, 3]
                 for k in range(3):
                     out[s, b, k + 1, r] = world[b, r, 3] + shell[b] * world[b, r, k]
     return out
+
+
+@njit(nogil=True, cache=True)
+def max_vertex_error(rot, tr, sc, parents, shell, reference, limit):
+    """Largest vertex error (metres) of a local pose against ``reference`` vertices (``shell_vertices``); stops
+    early, returning a value above ``limit``, as soon as one vertex is over it."""
+    n_s, n_b = rot.shape[0], rot.shape[1]
+    world = np.empty((n_b, 3, 4))
+    worst = 0.0
+    for s in range(n_s):
+        _world_affine(rot, tr, sc, parents, s, world)
+        for b in range(n_b):
+            for k in range(3):
+                d2 = 0.0
+                for r in range(3):
+                    d = world[b, r, 3] + shell[b] * world[b, r, k] - reference[s, b, k + 1, r]
+                    d2 += d * d
+                if d2 > worst * worst:
+                    worst = np.sqrt(d2)
+                    if worst > limit:
+                        return worst
+    return worst
 
 
 def vertex_errors(reference: np.ndarray, candidate: np.ndarray) -> np.ndarray:
