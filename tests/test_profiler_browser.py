@@ -112,11 +112,8 @@ def test_live_view_of_a_running_workload_shows_kernel_bars(page: Page, viewer, t
             # Frame on one whole frame's Application::update, then hover a kernel: the tooltip names it.
             page.evaluate(
                 """() => {
-                     const p = profilerView.drawnBars().find(b => b.name === 'Application::update');
-                     const [t0, t1] = profilerView.range(), box = document.getElementById('canvas').getBoundingClientRect();
-                     const us = x => t0 + (x - 150) / (box.width - 150) * (t1 - t0);
-                     const a = us(p.x), b = us(p.x + p.w), pad = (b - a) * 0.05;
-                     profilerView.setRange(a - pad, b + pad);
+                     const p = profilerView.find('Application::update').at(-1), pad = p.dur * 0.05;
+                     profilerView.setRange(p.ts - pad, p.ts + p.dur + pad);
                    }"""
             )
             page.wait_for_timeout(200)

@@ -397,6 +397,11 @@ window.addEventListener("resize", () => (state.needsDraw = true));
 // For tests and the console: what the page shows.
 window.profilerView = {
   drawnBars: () => state.drawn.map((b) => ({ ...b })),
+  // Every loaded scope called `name`, drawn or not: [{name, ts, dur, core, thread}] by start time.
+  find: (name) =>
+    sortedThreads()
+      .flatMap((t) => t.bars.filter((b) => b.name === name).map((b) => ({ ...b, thread: t.name })))
+      .sort((a, b) => a.ts - b.ts),
   range: () => [state.t0, state.t1],
   setRange,
   threads: () => sortedThreads().map((t) => ({ name: t.name, scopes: t.bars.length, depths: t.depths })),
