@@ -189,3 +189,22 @@ def test_module_level_functions_drive_the_process_recorder() -> None:
         frame = profiler.frame_end()
     assert not profiler.is_enabled()
     assert [s[0] for s in frame.threads[0].scopes] == ["x"]
+
+
+def test_overhead_benchmark_reports_every_case_and_on_costs_more_than_off() -> None:
+    from loligo.bench import profiler_bench
+
+    result = profiler_bench.run(iterations=3000, repeats=1)
+    by_case = {row["case"]: row for row in result["cases"]}
+    assert set(by_case) == {
+        "empty loop",
+        "scope, profiler off",
+        "scope, profiler on",
+        "plain function call",
+        "decorated call, profiler off",
+        "decorated call, profiler on",
+        "counter, profiler on",
+    }
+    assert by_case["scope, profiler on"]["ns_per_op"] > by_case["scope, profiler off"]["ns_per_op"] > 0
+    assert result["scope_on_us"] == pytest.approx(by_case["scope, profiler on"]["ns_over_loop"] / 1000, abs=1e-3)
+    assert not profiler.is_enabled()  # the benchmark uses its own recorder
