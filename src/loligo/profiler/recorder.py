@@ -31,11 +31,12 @@ def _load_getcpu() -> Callable[[], int]:
     return getcpu
 
 
+#: ``current_core()``: the CPU the calling thread runs on now (``sched_getcpu``), -1 where that is unknown.
 current_core = _load_getcpu()
 
 
 #: One finished scope: ``(name, start_ns, end_ns, core)``; times on the perf_counter_ns clock, ``core`` the
-#: CPU it started on (-1: unknown). Plain tuples: building anything richer per scope would double its cost.
+#: CPU it started on (-1: unknown). Plain tuples: a NamedTuple per scope would add a third to its cost.
 ScopeEvent = tuple[str, int, int, int]
 
 #: One counter sample: ``(name, time_ns, value)``.
