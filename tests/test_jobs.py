@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 
 from loligo.errors import LoligoError
 from loligo.jobs import JobError, JobSystem
+from loligo.profiler import Recorder
 
 DEADLINE_S = 30.0  # far above any test's real duration: reaching it means a hang
 
@@ -48,7 +49,7 @@ def worker_names() -> set[str]:
     return {t.name for t in threading.enumerate() if t.name.startswith("loligo-worker-")}
 
 
-class Recorder:
+class EventLog:
     """Thread-safe log of events ("start", i) / ("end", i) in the order they happened."""
 
     def __init__(self) -> None:
@@ -67,9 +68,9 @@ class Recorder:
         return {event: k for k, event in enumerate(self.events)}
 
 
-def check_dag_order(recorder: Recorder, parents: list[list[int]], ran: set[int]) -> None:
-    assert sorted(i for kind, i in recorder.events if kind == "start") == sorted(ran), "each job runs exactly once"
-    pos = recorder.position()
+def check_dag_order(log: EventLog, parents: list[list[int]], ran: set[int]) -> None:
+    assert sorted(i for kind, i in log.events if kind == "start") == sorted(ran), "each job runs exactly once"
+    pos = log.position()
     for child in ran:
         for parent in parents[child]:
             assert pos[("end", parent)] < pos[("start", child)], f"job {child} started before parent {parent} ended"
@@ -79,14 +80,14 @@ def check_dag_order(recorder: Recorder, parents: list[list[int]], ran: set[int])
 def test_dag_runs_every_job_once_after_its_parents(threads):
     # A diamond feeding a chain, plus a fan-in of independent jobs.
     parents = [[], [0], [0], [1, 2], [3], [], [], [4, 5, 6]]
-    recorder = Recorder()
+    log = EventLog()
     with JobSystem(threads) as js:
         jobs = []
         for i, deps in enumerate(parents):
-            jobs.append(js.submit(recorder.job, i, name=f"node{i}", after=[jobs[p] for p in deps]))
+            jobs.append(js.submit(log.job, i, name=f"node{i}", after=[jobs[p] for p in deps]))
         results = within_deadline(js.wait, jobs)
     assert results == [i * i for i in range(len(parents))]
-    check_dag_order(recorder, parents, set(range(len(parents))))
+    check_dag_order(log, parents, set(range(len(parents))))
 
 
 @st.composite
@@ -108,10 +109,10 @@ def descendants(parents: list[list[int]], root: int) -> set[int]:
 @given(parents=random_dags(), threads=st.integers(1, 4), data=st.data())
 def test_random_dags_run_in_order_and_a_failure_cancels_exactly_its_descendants(parents, threads, data):
     failing = data.draw(st.none() | st.integers(0, len(parents) - 1), label="failing job")
-    recorder = Recorder()
+    log = EventLog()
 
     def job(i: int) -> int:
-        result = recorder.job(i)
+        result = log.job(i)
         if i == failing:
             raise ValueError(f"job {i} broke")
         return result
@@ -133,7 +134,7 @@ def test_random_dags_run_in_order_and_a_failure_cancels_exactly_its_descendants(
                 assert j.done()
                 if i in ran and i != failing:
                     assert j.result() == i * i
-    check_dag_order(recorder, parents, ran)
+    check_dag_order(log, parents, ran)
 
 
 @pytest.mark.parametrize("threads", [1, 2])
@@ -501,11 +502,41 @@ def test_bad_arguments():
         wait_until(lambda: "running" in repr(job), "the worker runs the job")
         with pytest.raises(RuntimeError, match="has not finished"):
             job.result()
+        ran: list[int] = []
+        with pytest.raises(ValueError, match="another job system"):
+            js.submit(ran.append, 1, after=[job, foreign])
         release.set()
         assert js.wait(job) is True
+        js.wait(js.submit(ran.append, 2, after=[job]))
+        assert ran == [2], "a refused job is not left behind as a dependant"
 
         def closes() -> None:
             js.close()
 
         with pytest.raises(JobError, match=r"RuntimeError: close\(\) called from inside a job"):
             js.wait(js.submit(closes))
+
+
+def test_jobs_appear_as_profiler_scopes_on_the_threads_that_ran_them():
+    recorder = Recorder()  # a private profiler recorder, so other tests' profiling cannot mix in
+    recorder.enable()
+    ran_on: dict[str, str] = {}
+
+    def chunk(start: int, stop: int) -> None:
+        ran_on[f"animation_player_kernel[{start}]"] = threading.current_thread().name
+        time.sleep(0.001)
+
+    with JobSystem(2, scope=recorder.scope) as js, recorder.scope("AnimationPlayer::update"):
+        js.parallel_for(8, chunk, grain=1, name="animation_player_kernel")
+    frame = recorder.frame_end()
+    kernels = {
+        name: (track.name, start, end)
+        for track in frame.threads
+        for name, start, end, _core in track.scopes
+        if name.startswith("animation_player_kernel")
+    }
+    assert {name: thread for name, (thread, _, _) in kernels.items()} == ran_on
+    assert len(ran_on) == 8
+    (update,) = [s for t in frame.threads for s in t.scopes if s[0] == "AnimationPlayer::update"]
+    for _thread, start, end in kernels.values():
+        assert update[1] <= start <= end <= update[2]

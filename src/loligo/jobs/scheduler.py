@@ -117,21 +117,23 @@ class JobSystem:
         ``name`` (default ``fn.__name__``) is what errors and the profiler show. If a job in ``after`` fails or
         is cancelled, this one is cancelled and never runs.
         """
+        parents = list(after)
+        for parent in parents:
+            if parent._system is not self:
+                raise ValueError(f"job {parent.name!r} belongs to another job system")
         job = Job(self, name or getattr(fn, "__name__", "job"), fn, args)
         with self._cond:
             if self._closed:
                 raise RuntimeError("the job system is closed")
-            for parent in after:
-                if parent._system is not self:
-                    raise ValueError(f"job {parent.name!r} belongs to another job system")
-                if parent._state == _DONE:
-                    continue
-                if parent._state >= _FAILED:
-                    self._cancel(job, parent if parent._state == _FAILED else parent._root)
-                    break
-                parent._dependants.append(job)
-                job._pending += 1
-            if job._state == _PENDING and job._pending == 0:
+            failed = next((parent for parent in parents if parent._state >= _FAILED), None)
+            if failed is not None:
+                self._cancel(job, failed if failed._state == _FAILED else failed._root)
+                return job
+            for parent in parents:
+                if parent._state != _DONE:
+                    parent._dependants.append(job)
+                    job._pending += 1
+            if job._pending == 0:
                 if self.threads == 1:
                     job._state = _RUNNING
                 else:
