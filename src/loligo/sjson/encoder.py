@@ -10,7 +10,7 @@ from typing import IO, Any
 
 from loligo.sjson.digits import int_to_digits
 from loligo.sjson.errors import SJSONEncodeError
-from loligo.sjson.syntax import BARE_KEY_RE
+from loligo.sjson.syntax import IDENTIFIER_RE
 
 #: Numeric arrays up to this length go on one line, like the samples of an ACL clip.
 SHORT_ARRAY = 16
@@ -71,7 +71,7 @@ class _Writer:
             frame.key, value = item
             prefix = self.indent * frame.depth
             if frame.is_object:
-                prefix += f"{frame.key} = " if BARE_KEY_RE.fullmatch(frame.key) else f"{_quote(frame.key)} = "
+                prefix += f"{frame.key} = " if IDENTIFIER_RE.fullmatch(frame.key) else f"{_quote(frame.key)} = "
             self._value(value, prefix, frame.depth)
         return "".join(self.out)
 

@@ -25,11 +25,9 @@ RAW_STRING = r'"""(?s:.*?)"""'
 RAW_QUOTE = '"""'
 
 LITERALS: dict[str, object] = {"true": True, "false": False, "null": None}
+LITERAL = "|".join(LITERALS)
 
-BARE_KEY_RE = re.compile(IDENTIFIER)
 GAP_RE = re.compile(GAP)
 NUMBER_RE = re.compile(rf"({NUMBER})(?!{NUMBER_TAIL})")
 IDENTIFIER_RE = re.compile(IDENTIFIER)
-STRING_RE = re.compile(STRING)
-RAW_STRING_RE = re.compile(RAW_STRING)
 BOM = "\ufeff"

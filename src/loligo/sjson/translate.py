@@ -18,22 +18,34 @@ from __future__ import annotations
 import json
 import re
 
-from loligo.sjson.syntax import GAP, IDENTIFIER, NUMBER, NUMBER_TAIL, RAW_STRING, STRING, WHITESPACE, WORD_CHAR
+from loligo.sjson.syntax import (
+    BLOCK_COMMENT,
+    GAP,
+    IDENTIFIER,
+    LINE_COMMENT,
+    LITERAL,
+    NUMBER,
+    NUMBER_TAIL,
+    RAW_STRING,
+    STRING,
+    WHITESPACE,
+    WORD_CHAR,
+)
 
 _TOKEN_RE = re.compile(
     rf"""{WHITESPACE}*+(?:
         (?P<member>{IDENTIFIER}){WHITESPACE}*+[=:]{WHITESPACE}*+(?P<scalar>
-            {STRING}(?!")|{NUMBER}(?!{NUMBER_TAIL})|(?:true|false|null)(?!{WORD_CHAR}))
+            {STRING}(?!")|{NUMBER}(?!{NUMBER_TAIL})|(?:{LITERAL})(?!{WORD_CHAR}))
       | (?P<key>{IDENTIFIER}){WHITESPACE}*[=:]
       | (?P<close>[\]}}])
       | (?P<raw>{RAW_STRING})
       | (?P<string>{STRING})
       | (?P<number>{NUMBER})(?!{NUMBER_TAIL})
-      | (?P<literal>true|false|null)(?!{WORD_CHAR})
+      | (?P<literal>{LITERAL})(?!{WORD_CHAR})
       | (?P<open>[\[{{])
       | (?P<comma>,)
       | (?P<equals>[=:])
-      | (?P<comment>//[^\n]*|/\*(?s:.*?)\*/)
+      | (?P<comment>{LINE_COMMENT}|{BLOCK_COMMENT})
       | (?P<end>\Z)
     )""",
     re.VERBOSE,
