@@ -50,8 +50,12 @@ class _Writer:
         self.open_ids: set[int] = set()
         self.out: list[str] = []
 
+    def pointer(self) -> str:
+        """The JSON pointer of the value being written."""
+        return _pointer([frame.key for frame in self.stack])
+
     def error(self, msg: str) -> SJSONEncodeError:
-        return SJSONEncodeError(msg, _pointer([frame.key for frame in self.stack]))
+        return SJSONEncodeError(msg, self.pointer())
 
     def document(self, obj: Any) -> str:
         if isinstance(obj, dict):
@@ -108,8 +112,7 @@ class _Writer:
                     return
             else:
                 raise TypeError(
-                    f"at {_pointer([f.key for f in self.stack]) or 'the root'}: "
-                    f"a {type(value).__name__} cannot be written as SJSON"
+                    f"at {self.pointer() or 'the root'}: a {type(value).__name__} cannot be written as SJSON"
                 )
         self.out.append(f"{prefix}{text}\n")
 
@@ -139,8 +142,7 @@ class _Writer:
         if key is None or isinstance(key, (bool, int, float)):
             return self._scalar(key)
         raise TypeError(
-            f"at {_pointer([f.key for f in self.stack]) or 'the root'}: "
-            f"keys must be str, int, float, bool or None, not {type(key).__name__}"
+            f"at {self.pointer() or 'the root'}: keys must be str, int, float, bool or None, not {type(key).__name__}"
         )
 
 

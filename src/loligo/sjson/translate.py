@@ -54,7 +54,8 @@ _TOKEN_RE = re.compile(
 _RUN_CHARS = r"[\[\]0-9eE.+\-,\ \t\n\r]"
 _RUN_RE = re.compile(rf"\[{_RUN_CHARS}*\]")
 _RUN_CHARS_RE = re.compile(rf"{_RUN_CHARS}*")
-# The root is a brace-less object when it starts with `key =` (or is empty).
+# The root is a brace-less object when it starts with `key =` (or is empty). A root the parser reads otherwise
+# (`name [1]`, a missing `=`) reaches a bare word that no token here takes, and goes to the parser.
 _BRACELESS_ROOT_RE = re.compile(rf"{GAP}(?:(?:{STRING}|{IDENTIFIER}){GAP}[=:]|\Z)")
 
 # Inside a run there are no strings, so the missing commas can be found by plain substitution: after ']' or a
