@@ -86,6 +86,18 @@ def test_a_larger_threshold_gives_a_smaller_file_within_its_bound():
     assert measure_error(clip, loose.decompress()).max <= 1e-3
 
 
+def test_per_bone_error_bounds_are_honoured_and_looser_bounds_pay():
+    clip = shared_clip("49_15")
+    bounds = np.full(clip.num_bones, THRESHOLD)
+    fingers = np.array(["Thumb" in n or "Index" in n or "Mid" in n or "Ring" in n or "Pinky" in n
+                        for n in clip.skeleton.names])  # fmt: skip
+    bounds[~fingers] = 4 * THRESHOLD  # a body seen from afar, hands seen up close
+    compressed = compress(clip, error=bounds)
+    errors = measure_error(clip, compressed.decompress()).bone_max
+    assert np.all(errors <= bounds)
+    assert compressed.sizes()["compressed"] < 0.9 * compress(clip).sizes()["compressed"]
+
+
 def test_per_bone_shell_distances_are_honoured():
     clip = shared_clip("127_14")
     shell = np.full(clip.num_bones, 0.03)
@@ -97,7 +109,7 @@ def test_per_bone_shell_distances_are_honoured():
 def test_bad_options_are_compression_errors():
     clip = shared_clip("81_16")
     for kwargs in ({"error": 0.0}, {"error": float("nan")}, {"profile": "zip"}, {"shell": -1.0},
-                   {"jump_interval": 0.0}):  # fmt: skip
+                   {"jump_interval": 0.0}, {"error": [1e-4, 1e-4, 1e-4]}):  # fmt: skip
         with pytest.raises(CompressionError):
             compress(clip, **kwargs)
 

@@ -19,10 +19,13 @@ TIGHTEN = 0.98
 MAX_TIGHTEN = 40
 
 
-def _shell_array(shell: float | np.ndarray, n: int) -> np.ndarray:
-    arr = np.broadcast_to(np.asarray(shell, dtype=np.float64), (n,)).copy()
-    if not np.all(np.isfinite(arr)) or np.any(arr < 0):
-        raise CompressionError(f"shell distances must be non-negative metres, not {shell!r}")
+def _per_bone(value: float | np.ndarray, n: int, what: str, positive: bool) -> np.ndarray:
+    try:
+        arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)).copy()
+    except (ValueError, TypeError):
+        raise CompressionError(f"the {what} must be one number or one per bone ({n}), not {value!r}") from None
+    if not np.all(np.isfinite(arr)) or np.any(arr <= 0 if positive else arr < 0):
+        raise CompressionError(f"the {what} must be {'positive' if positive else 'non-negative'} metres, not {value!r}")
     return arr
 
 
@@ -45,24 +48,24 @@ def assemble(
 
 
 def compress(
-    clip: Clip, error: float = 1e-4, shell: float | np.ndarray = 0.03, profile: str = "default",
+    clip: Clip, error: float | np.ndarray = 1e-4, shell: float | np.ndarray = 0.03, profile: str = "default",
     jump_interval: float = 1.0, source: str = "",
 ) -> CompressedClip:  # fmt: skip
     """Compress ``clip``.
 
     ``profile="default"``: no raw sample of any bone has an object-space error (3 vertices at ``shell`` metres
-    on the bone's local axes, whole hierarchy) above ``error`` metres; ``shell`` may be one distance or one per
-    bone. ``profile="bitsquid"``: the BitSquid post's curve fitting and fixed formats, with ``error`` the
+    on the bone's local axes, whole hierarchy) above ``error`` metres; ``error`` and ``shell`` are one distance
+    or one per bone ``(B,)``. ``profile="bitsquid"``: the BitSquid post's curve fitting and fixed formats, with ``error`` the
     local-space threshold per track (the object-space error it reaches is whatever the formats allow).
     ``jump_interval``: seconds between jump frames. Raises :class:`CompressionError` if it cannot be done.
     """
     if profile not in PROFILES:
         raise CompressionError(f"unknown profile {profile!r}: expected one of {', '.join(PROFILES)}")
-    if not (np.isfinite(error) and error > 0):
-        raise CompressionError(f"the error threshold must be a positive number of metres, not {error!r}")
     if not (np.isfinite(jump_interval) and jump_interval > 0):
         raise CompressionError(f"the jump interval must be a positive number of seconds, not {jump_interval!r}")
-    shells = _shell_array(shell, clip.num_bones)
+    shells = _per_bone(shell, clip.num_bones, "shell distance", positive=False)
+    bounds = _per_bone(error, clip.num_bones, "error threshold", positive=True)
+    error = float(bounds.min())
     parents = clip.skeleton.parents
     raw_vertices = shell_vertices(clip.rotations, clip.translations, clip.scales, parents, shells)
     pos = raw_vertices[:, :, 0]
@@ -85,15 +88,15 @@ def compress(
     from loligo.anim.offline.grid import decode_with_steps, prepare, search
 
     problem = prepare(
-        clip, kinds, constants.values, shells, rotations, raw_vertices, error, closed_loop, rot_lever, scale_lever
+        clip, kinds, constants.values, shells, rotations, raw_vertices, bounds, closed_loop, rot_lever, scale_lever
     )
-    steps = search(problem, error * TARGET_MARGIN)
+    steps = search(problem, TARGET_MARGIN)
     for _ in range(MAX_TIGHTEN):
         tracks, _pose = decode_with_steps(problem, steps)
         compressed = assemble(clip, kinds, constants, tracks, **options)
         decoded = compressed.decompress()
         verts = shell_vertices(decoded.rotations, decoded.translations, decoded.scales, parents, shells)
-        if vertex_errors(raw_vertices, verts).max() <= error * TARGET_MARGIN:
+        if (vertex_errors(raw_vertices, verts) / bounds).max() <= TARGET_MARGIN:
             return compressed
         steps = steps * TIGHTEN
-    raise CompressionError(f"clip {clip.name!r}: could not reach an object-space error of {error:g} m")
+    raise CompressionError(f"clip {clip.name!r}: could not reach an object-space error of {error:g} m on every bone")

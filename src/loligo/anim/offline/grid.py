@@ -46,6 +46,7 @@ class GridProblem:
     kinds: np.ndarray
     constants: dict[tuple[int, int], np.ndarray]
     shell: np.ndarray
+    bounds: np.ndarray  # (B,) error bound of every bone, metres
     closed_loop: bool
     tracks: list[tuple[int, int]]  # (bone, sub_track) of every animated track, table order
     base_steps: np.ndarray  # (T,) grid step per unit of the common scale
@@ -72,21 +73,26 @@ def _object_rotations(local: np.ndarray, parents: np.ndarray) -> np.ndarray:
 
 def prepare(
     clip: Clip, kinds: np.ndarray, constants: dict, shell: np.ndarray, rotations: np.ndarray,
-    raw_vertices: np.ndarray, threshold: float, closed_loop: bool, rot_lever: np.ndarray, scale_lever: np.ndarray,
+    raw_vertices: np.ndarray, bounds: np.ndarray, closed_loop: bool, rot_lever: np.ndarray, scale_lever: np.ndarray,
 ) -> GridProblem:  # fmt: skip
     """Set up the search for ``clip`` whose sub-tracks are classified as ``kinds``; ``constants`` are the decoded
     constant values, ``rotations`` the continuous raw rotations, ``raw_vertices`` the reference shell vertices
     (``objspace.shell_vertices``), the levers those of ``tracks.levers``."""
     parents = clip.skeleton.parents
     tracks = [(int(b), int(s)) for b, s in np.argwhere(kinds == TrackKind.ANIMATED)]
+    # A track's error reaches its bone and the bones below: the tightest of their bounds limits it.
+    reach = bounds.copy()
+    for b in range(len(parents) - 1, 0, -1):
+        if parents[b] >= 0:
+            reach[parents[b]] = min(reach[parents[b]], reach[b])
     # Grid error per component is step/2; a rotation error of angle ~ sqrt(3) * step moves a vertex by that times
     # the lever, a translation error of sqrt(3)/2 * step moves it by that: the common scale absorbs the constants.
     base = np.array(
-        [threshold / rot_lever[b] if s == 0 else 2.0 * threshold if s == 1 else 2.0 * threshold / scale_lever[b]
+        [reach[b] / rot_lever[b] if s == 0 else 2.0 * reach[b] if s == 1 else 2.0 * reach[b] / scale_lever[b]
          for b, s in tracks]
     )  # fmt: skip
     return GridProblem(
-        clip, rotations, kinds, constants, shell, closed_loop, tracks, base, raw_vertices,
+        clip, rotations, kinds, constants, shell, bounds, closed_loop, tracks, base, raw_vertices,
         _object_rotations(rotations, parents) if closed_loop else None,
     )  # fmt: skip
 
@@ -274,7 +280,7 @@ def track_bits(enc: EncodedTrack) -> int:
 
 
 def search(problem: GridProblem, target: float) -> np.ndarray:
-    """Grid steps ``(T,)`` that keep the clip's error under ``target`` metres with as few bits as found."""
+    """Grid steps ``(T,)`` that keep every bone's error under ``target`` times its bound, in as few bits as found."""
     base = problem.base_steps.copy()
     if base.size == 0:
         return base
@@ -293,7 +299,9 @@ def search(problem: GridProblem, target: float) -> np.ndarray:
         if not _fast_pose(decoded, tbone, tsub, rot, tr, sc, problem.rotations, clip.translations, clip.scales,
                           raw_obj, clip.skeleton.parents, problem.closed_loop):  # fmt: skip
             return False
-        err = max_vertex_error(rot, tr, sc, clip.skeleton.parents, problem.shell, problem.raw_vertices, target)
+        err = max_vertex_error(
+            rot, tr, sc, clip.skeleton.parents, problem.shell, problem.raw_vertices, problem.bounds, target
+        )
         return err <= target
 
     while ok(base * hi_scale) and hi_scale < 1e6:

@@ -53,9 +53,9 @@ def shell_vertices(
 
 
 @njit(nogil=True, cache=True)
-def max_vertex_error(rot, tr, sc, parents, shell, reference, limit):
-    """Largest vertex error (metres) of a local pose against ``reference`` vertices (``shell_vertices``); stops
-    early, returning a value above ``limit``, as soon as one vertex is over it."""
+def max_vertex_error(rot, tr, sc, parents, shell, reference, bound, limit):
+    """Largest vertex error of a local pose against ``reference`` vertices (``shell_vertices``) as a share of
+    each bone's ``bound (B,)`` (metres); stops early, returning a value above ``limit``, once one is over it."""
     n_s, n_b = rot.shape[0], rot.shape[1]
     world = np.empty((n_b, 3, 4))
     worst = 0.0
@@ -67,8 +67,9 @@ def max_vertex_error(rot, tr, sc, parents, shell, reference, limit):
                 for r in range(3):
                     d = world[b, r, 3] + shell[b] * world[b, r, k] - reference[s, b, k + 1, r]
                     d2 += d * d
-                if d2 > worst * worst:
-                    worst = np.sqrt(d2)
+                share = np.sqrt(d2) / bound[b]
+                if share > worst:
+                    worst = share
                     if worst > limit:
                         return worst
     return worst
