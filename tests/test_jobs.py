@@ -475,6 +475,38 @@ def test_waiting_on_a_dependant_from_inside_its_parent_is_an_error_not_a_hang():
         )
 
 
+def test_waiting_on_a_dependant_of_a_job_lower_on_the_same_thread_is_an_error_not_a_hang():
+    release = threading.Event()
+    started = threading.Event()
+    gate = threading.Event()
+    handle: list = []
+
+    def blocker() -> None:
+        started.set()
+        release.wait(DEADLINE_S)
+
+    def inner() -> None:
+        js.wait(js.submit(print, name="needs_outer", after=handle))
+
+    def outer() -> None:
+        gate.wait(DEADLINE_S)
+        js.wait(js.submit(inner, name="inner"))  # the only free thread runs `inner` on top of `outer`
+
+    with JobSystem(2) as js:
+        busy = js.submit(blocker)
+        wait_until(started.is_set, "the only worker runs the blocker")
+        handle.append(js.submit(outer, name="outer"))
+        gate.set()
+        with pytest.raises(JobError) as info:
+            within_deadline(js.wait, handle[0])
+        release.set()
+        js.wait(busy)
+    assert str(info.value) == (
+        "job 'outer' failed: JobError: job 'inner' failed: RuntimeError: "
+        "job 'inner' waits for 'needs_outer', which runs after 'outer', running below it on this thread"
+    )
+
+
 def test_keyboard_interrupt_in_an_inline_job_settles_it_and_propagates():
     def interrupted() -> None:
         raise KeyboardInterrupt

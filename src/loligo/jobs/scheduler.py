@@ -243,20 +243,22 @@ class JobSystem:
             self._execute(job)
 
     def _check_not_waiting_on_self(self, todo: list[Job]) -> None:
+        """Raise instead of sleeping forever if a waited job needs a job this thread is running (stack below)."""
         stack = getattr(self._local, "stack", None)
         if not stack:
             return
         waited = {id(job) for job in todo if job._state < _DONE}
         seen: set[int] = set()
-        frontier = list(stack)
-        while frontier:
-            job = frontier.pop()
-            for child in job._dependants:
-                if id(child) in waited:
-                    raise RuntimeError(f"job {stack[-1].name!r} waits for {child.name!r}, which runs after it")
-                if id(child) not in seen:
-                    seen.add(id(child))
-                    frontier.append(child)
+        for holder in reversed(stack):
+            frontier = [holder]
+            while frontier:
+                for child in frontier.pop()._dependants:
+                    if id(child) in waited:
+                        after = "it" if holder is stack[-1] else f"{holder.name!r}, running below it on this thread"
+                        raise RuntimeError(f"job {stack[-1].name!r} waits for {child.name!r}, which runs after {after}")
+                    if id(child) not in seen:
+                        seen.add(id(child))
+                        frontier.append(child)
 
     def _take_ready(self) -> Job | None:
         while self._ready:
