@@ -13,24 +13,17 @@ from loligo.anim.error import measure_error
 from loligo.anim.offline.compress import compress
 from loligo.anim.runtime.compressed_clip import CompressedClip
 from loligo.anim.skeleton import Skeleton
+from loligo.bench.compression_bench import SHARED_BVH_UNITS as BVH_UNITS
+from loligo.bench.compression_bench import shared_clip as bench_clip
 from loligo.errors import CompressionError
-from loligo.io import load_clip
 
-# Units of the shared BVH files (metres per file unit), from the data folder's README.
-BVH_UNITS = {
-    "01_01": 0.056444, "12_01": 0.056444, "ofxbvh_vicon_daito": 0.01, "bvhpython_test_mocapbank": 0.01,
-    "pybvh_bvh_test2": 0.01, "pymo_AV_8Walk_Meredith_HVHA_Rep1": 0.0254, "pybvh_bvh_test1": 0.056444,
-    "pybvh_bvh_test3_fingers": 0.1,
-}  # fmt: skip
 ACL_CLIPS = sorted(p.name[: -len(".acl.sjson")] for p in (DATA / "acl").glob("*.acl.sjson") if "track_list" not in p.name
                    and p.name != "format_reference.acl.sjson")  # fmt: skip
 THRESHOLD = 1e-4
 
 
 def shared_clip(name: str) -> Clip:
-    if name in BVH_UNITS:
-        return load_clip(DATA / "bvh" / f"{name}.bvh", unit=BVH_UNITS[name])
-    return load_clip(DATA / "acl" / f"{name}.acl.sjson", unit=0.01)
+    return bench_clip(DATA, "bvh" if name in BVH_UNITS else "acl", name)
 
 
 def test_every_shared_bvh_file_has_a_unit():

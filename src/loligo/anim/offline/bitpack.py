@@ -40,15 +40,32 @@ class BitWriter:
     def __init__(self) -> None:
         self._values: list[np.ndarray] = []
         self._widths: list[np.ndarray] = []
+        # Single fields gather here (cheaper than one array each) until an array comes.
+        self._scalars: list[tuple[int, int]] = []
         self.nbits = 0
+
+    def _flush(self) -> None:
+        if self._scalars:
+            v, w = zip(*self._scalars, strict=True)
+            self._values.append(np.array(v, dtype=np.int64))
+            self._widths.append(np.array(w, dtype=np.int64))
+            self._scalars = []
 
     def add(self, values: np.ndarray | int, widths: np.ndarray | int) -> None:
         """Append fields (arrays of values and widths, broadcast together, or one value and width)."""
+        if isinstance(values, int | np.integer) and isinstance(widths, int | np.integer):
+            v, w = int(values), int(widths)
+            if w > MAX_FIELD_BITS or v < 0 or v >> w:
+                raise ValueError(f"bit field {v} does not fit {w} bits")
+            self._scalars.append((v, w))
+            self.nbits += w
+            return
         v, w = np.broadcast_arrays(
             np.asarray(values, dtype=np.int64).ravel(), np.asarray(widths, dtype=np.int64).ravel()
         )
         if np.any(w > MAX_FIELD_BITS) or np.any((v >> np.minimum(w, 63)) != 0) or np.any(v < 0):
             raise ValueError("a bit field does not fit its width")
+        self._flush()
         self._values.append(v)
         self._widths.append(w)
         self.nbits += int(w.sum())
@@ -59,12 +76,8 @@ class BitWriter:
         self.add(z.bit_length(), length_bits)
         self.add(z, z.bit_length())
 
-    def extend(self, other: BitWriter) -> None:
-        self._values += other._values
-        self._widths += other._widths
-        self.nbits += other.nbits
-
     def to_bytes(self) -> bytes:
+        self._flush()
         if not self._values:
             return b""
         return _pack(np.concatenate(self._values), np.concatenate(self._widths), self.nbits).tobytes()
