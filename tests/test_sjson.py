@@ -5,6 +5,7 @@ from __future__ import annotations
 import io
 import json
 import math
+import pickle
 import subprocess
 import sys
 from collections import OrderedDict
@@ -116,6 +117,16 @@ def test_the_error_is_a_value_error_and_the_library_format_error():
     assert isinstance(caught.value, ValueError)
     assert isinstance(caught.value, FormatError) and isinstance(caught.value, LoligoError)
     assert str(caught.value).startswith("config.sjson: line 1, column 5: expected a value")
+
+
+def test_errors_survive_pickling():  # they cross process pools in batch jobs
+    with pytest.raises(sjson.SJSONDecodeError) as decode:
+        sjson.loads("a = [1,,2]", source="x.sjson")
+    with pytest.raises(sjson.SJSONEncodeError) as encode:
+        sjson.dumps({"a": math.nan})
+    for error in (decode.value, encode.value):
+        copy = pickle.loads(pickle.dumps(error))
+        assert type(copy) is type(error) and str(copy) == str(error) and vars(copy) == vars(error)
 
 
 def test_object_pairs_hook_sees_every_object_with_duplicates_in_order():
