@@ -15,8 +15,10 @@ def loads(s: str | bytes | bytearray, *, object_pairs_hook: PairsHook | None = N
     """The value of the SJSON (or JSON) document ``s``.
 
     Objects become dicts (a duplicate key keeps its last value, like ``json``) or whatever ``object_pairs_hook``
-    makes of the list of ``(key, value)`` pairs. Bytes must be UTF-8. A leading byte order mark is ignored.
-    ``source`` names the text in error messages. Raises :class:`SJSONDecodeError` for any invalid input.
+    makes of the list of ``(key, value)`` pairs (the hook may also see objects of a fast attempt that is then
+    abandoned, so it should not count on being called once per object). Bytes must be UTF-8. A leading byte
+    order mark is ignored. ``source`` names the text in error messages. Raises :class:`SJSONDecodeError` for
+    any invalid input.
     """
     if isinstance(s, (bytes, bytearray)):
         s = _decode_utf8(bytes(s), source)
