@@ -54,7 +54,7 @@ def _noop() -> None:
 def run(
     elements: int = 200_000,
     steps: int = 24,
-    repeats: int = 5,
+    repeats: int = 7,
     thread_counts: Sequence[int] = (1, 2),
     empty_jobs: int = 20_000,
     on_step: Callable[[], None] | None = None,

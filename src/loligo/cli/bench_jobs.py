@@ -17,7 +17,7 @@ from loligo.cli.apps import bench_app
 def bench_jobs(
     elements: int = typer.Option(200_000, min=1, help="Quaternions the kernel processes per pass."),
     steps: int = typer.Option(24, min=1, help="Quaternion products (each renormalised) per element and pass."),
-    repeats: int = typer.Option(5, min=1, help="Passes per thread count; the fastest one is kept."),
+    repeats: int = typer.Option(7, min=1, help="Passes per thread count; the fastest one is kept."),
     threads: list[int] = typer.Option(
         [1, 2],
         "--threads",
