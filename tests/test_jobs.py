@@ -45,8 +45,9 @@ def wait_until(predicate, what: str) -> None:
         time.sleep(0.001)
 
 
-def worker_names() -> set[str]:
-    return {t.name for t in threading.enumerate() if t.name.startswith("loligo-worker-")}
+def new_threads(before: set[threading.Thread]) -> set[str]:
+    """Names of the threads alive now that were not in ``before``."""
+    return {t.name for t in set(threading.enumerate()) - before}
 
 
 class EventLog:
@@ -403,7 +404,7 @@ def test_close_wakes_a_thread_waiting_on_a_cancelled_job():
 
 
 def test_one_thread_mode_runs_inline_in_submission_order():
-    before = worker_names()
+    before = set(threading.enumerate())
     order: list[int] = []
     caller = threading.current_thread()
     threads_seen: set[threading.Thread] = set()
@@ -413,7 +414,7 @@ def test_one_thread_mode_runs_inline_in_submission_order():
         order.append(i)
 
     with JobSystem(1) as js:
-        assert worker_names() == before, "no worker threads in 1-thread mode"
+        assert new_threads(before) == set(), "no worker threads in 1-thread mode"
         first = js.submit(job, 0)
         assert first.done(), "an inline job runs inside submit"
         for i in range(1, 20):
@@ -424,10 +425,11 @@ def test_one_thread_mode_runs_inline_in_submission_order():
 
 
 def test_default_threads_and_worker_names():
+    before = set(threading.enumerate())
     with JobSystem() as js:
         assert js.threads == os.cpu_count()
-        names = {t.name for t in js._workers}
-    assert names == {f"loligo-worker-{i}" for i in range(js.threads - 1)}
+        assert new_threads(before) == {f"loligo-worker-{i}" for i in range(js.threads - 1)}
+    assert new_threads(before) == set(), "close stops the workers"
 
 
 @pytest.mark.parametrize("threads", [1, 2])
