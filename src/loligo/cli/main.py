@@ -28,12 +28,14 @@ def _root(
 
 def _register() -> None:
     # Each command module adds its commands to `app` or `bench_app` (loligo.cli.apps) when imported.
-    from loligo.cli import bench_jobs  # noqa: F401
-    from loligo.cli import bench_serialize  # noqa: F401
-    from loligo.cli import bench_sjson  # noqa: F401
-    from loligo.cli import clips  # noqa: F401
-    from loligo.cli import compress  # noqa: F401
-    from loligo.cli import profile  # noqa: F401
+    from loligo.cli import (  # noqa: F401
+        bench_jobs,
+        bench_serialize,
+        bench_sjson,
+        clips,
+        compress,
+        profile,
+    )
 
 
 _register()
