@@ -12,6 +12,7 @@ from loligo.anim.clip import Clip
 from loligo.anim.error import measure_error
 from loligo.anim.offline.compress import compress
 from loligo.anim.runtime.compressed_clip import CompressedClip
+from loligo.anim.runtime.layout import SPARSE
 from loligo.anim.skeleton import Skeleton
 from loligo.bench.compression_bench import SHARED_BVH_UNITS as BVH_UNITS
 from loligo.bench.compression_bench import shared_clip as bench_clip
@@ -139,3 +140,21 @@ def test_bitsquid_profile_rejects_values_outside_its_range_naming_the_track():
     rot = np.tile([0.0, 0.0, 0.0, 1.0], (4, 2, 1))
     with pytest.raises(CompressionError, match="'arm' translation.*12"):
         compress(Clip(sk, 30.0, rot, tr), profile="bitsquid")
+
+
+def test_at_120_fps_and_a_looser_bound_tracks_keep_only_the_keys_they_need():
+    clip = shared_clip("pymo_AV_8Walk_Meredith_HVHA_Rep1")
+    compressed = compress(clip, error=0.01, jump_interval=0.5)
+    layout = compressed.layout
+    sparse = layout.encoding == SPARSE
+    assert sparse.sum() >= layout.num_tracks // 2
+    assert layout.n_keys[sparse].max() < 0.6 * clip.num_samples
+    decoded = compressed.decompress()
+    assert measure_error(clip, decoded).max <= 0.01
+    # Seeks land between jump frames, whose snapshots restore the sparse tracks' windows.
+    for i in (0, 5, 61, 62, 63, 64, 200, 517, clip.num_samples - 1):
+        rot, tr, _ = compressed.sample(i / clip.sample_rate)
+        np.testing.assert_allclose(rot, decoded.rotations[i], atol=1e-12)
+        np.testing.assert_allclose(tr, decoded.translations[i], atol=1e-12)
+    loaded = CompressedClip.from_bytes(compressed.to_bytes())
+    assert loaded.decompress() == decoded

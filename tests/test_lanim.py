@@ -13,6 +13,7 @@ from loligo.anim.clip import Clip
 from loligo.anim.error import measure_error
 from loligo.anim.offline import compress
 from loligo.anim.runtime import CompressedClip
+from loligo.anim.runtime.layout import BITSQUID, GRID, SPARSE
 from loligo.anim.skeleton import Skeleton
 from loligo.errors import LoligoError
 from loligo.math.quat import quat_from_axis_angle
@@ -22,7 +23,7 @@ from loligo.math.quat import quat_from_axis_angle
 def clips(draw) -> Clip:
     """Small random clips: a random hierarchy, smooth rotations and translations, some tracks still."""
     n_bones = draw(st.integers(1, 5))
-    n_samples = draw(st.integers(1, 40))
+    n_samples = draw(st.integers(1, 80))
     seed = draw(st.integers(0, 2**32 - 1))
     rng = np.random.default_rng(seed)
     parents = [-1] + [int(rng.integers(-1, i)) for i in range(1, n_bones)]
@@ -45,7 +46,7 @@ SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[Healt
 
 
 @SETTINGS
-@given(clips(), st.sampled_from(["default", "bitsquid"]), st.sampled_from([1e-4, 1e-3]))
+@given(clips(), st.sampled_from(["default", "bitsquid"]), st.sampled_from([1e-4, 1e-3, 1e-2]))
 def test_round_trip_is_exact_and_the_default_profile_keeps_its_bound(clip, profile, error):
     compressed = compress(clip, error=error, profile=profile, jump_interval=0.2)
     data = compressed.to_bytes()
@@ -63,15 +64,20 @@ def test_round_trip_is_exact_and_the_default_profile_keeps_its_bound(clip, profi
         np.testing.assert_allclose(sc, decoded.scales[i], atol=1e-12)
 
 
-@pytest.fixture(scope="module")
-def sample_clip() -> CompressedClip:
+@pytest.fixture(scope="module", params=["default", "bitsquid"])
+def sample_clip(request) -> CompressedClip:
     rng = np.random.default_rng(7)
-    sk = Skeleton(["a", "b", "c"], [-1, 0, 1])
-    t = np.linspace(0, 2, 60)[:, None]
-    rot = quat_from_axis_angle(np.array([0.0, 0.6, 0.8]), np.sin(3 * t + rng.uniform(0, 1, 3)))
-    tr = np.repeat(rng.normal(size=(1, 3, 3)), 60, axis=0)
+    sk = Skeleton(["a", "b", "c", "d"], [-1, 0, 1, 1])
+    t = np.linspace(0, 2, 240)[:, None]
+    rot = quat_from_axis_angle(np.array([0.0, 0.6, 0.8]), np.sin(3 * t + rng.uniform(0, 1, 4)))
+    rot[:, 3] = quat_from_axis_angle(np.array([1.0, 0.0, 0.0]), rng.normal(scale=0.01, size=(240, 1)))[:, 0]
+    tr = np.repeat(rng.normal(size=(1, 4, 3)), 240, axis=0)
     tr[:, 0, 1] = np.cos(t[:, 0])
-    return compress(Clip(sk, 30.0, rot, tr), jump_interval=0.5)
+    compressed = compress(Clip(sk, 120.0, rot, tr), error=1e-3, jump_interval=0.5, profile=request.param)
+    # Every kind of track and jump frame is there to be damaged: grid and sparse tracks, or keyed ones.
+    assert set(compressed.layout.encoding) == ({GRID, SPARSE} if request.param == "default" else {BITSQUID})
+    assert len(compressed.jump_frames) > 2
+    return compressed
 
 
 @settings(max_examples=150, deadline=None)

@@ -88,11 +88,12 @@ def compress(
     from loligo.anim.offline.grid import decode_with_steps, prepare, search
 
     problem = prepare(
-        clip, kinds, constants.values, shells, rotations, raw_vertices, bounds, closed_loop, rot_lever, scale_lever
-    )
-    steps = search(problem, TARGET_MARGIN)
+        clip, kinds, constants.values, shells, rotations, raw_vertices, bounds, closed_loop, rot_lever, scale_lever,
+        jump_interval,
+    )  # fmt: skip
+    steps, sparse = search(problem, TARGET_MARGIN)
     for _ in range(MAX_TIGHTEN):
-        tracks, _pose = decode_with_steps(problem, steps)
+        tracks, _pose = decode_with_steps(problem, steps, sparse)
         compressed = assemble(clip, kinds, constants, tracks, **options)
         decoded = compressed.decompress()
         verts = shell_vertices(decoded.rotations, decoded.translations, decoded.scales, parents, shells)

@@ -10,6 +10,8 @@ threshold holds for what is decoded. Raw data is sampled, so a discontinuity is 
 
 from __future__ import annotations
 
+import heapq
+
 import numpy as np
 from numba import njit
 
@@ -26,47 +28,54 @@ from loligo.anim.runtime.hermite import hermite4
 from loligo.anim.runtime.layout import BITSQUID
 from loligo.errors import CompressionError
 
+# What `midpoint_fit` measures at a sample: the post's local errors, or the largest component difference.
+LOCAL_ROTATION, LOCAL_TRANSLATION, LOCAL_SCALE, COMPONENTS = 0, 1, 2, 3
+
 
 @njit(nogil=True, cache=True)
-def _interval_error(raw, decoded, prv, nxt, a, kind, shell):
+def _interval_error(times, raw, decoded, prv, nxt, a, kind, rotation, shell):
     b = nxt[a]
-    times = np.arange(raw.shape[0]).astype(np.float64)
     out = np.empty(decoded.shape[1])
     worst = 0.0
     for s in range(a + 1, b):
-        hermite4(times, decoded, prv[a], a, b, nxt[b], float(s), kind == 0, out)
-        if kind == 0:
-            norm = np.sqrt(np.sum(out * out))
-            d = abs(np.sum(out * raw[s])) / norm
+        hermite4(times, decoded, prv[a], a, b, nxt[b], times[s], rotation, out)
+        if rotation:
+            out /= np.sqrt(np.sum(out * out))
+        if kind == LOCAL_ROTATION:
+            d = abs(np.sum(out * raw[s]))
             e = 2.0 * shell * np.sqrt(max(0.0, 1.0 - min(d, 1.0) ** 2))
-        elif kind == 1:
+        elif kind == LOCAL_TRANSLATION:
             e = np.sqrt(np.sum((out - raw[s]) ** 2))
-        else:
+        elif kind == LOCAL_SCALE:
             e = shell * np.max(np.abs(out - raw[s]))
+        else:
+            e = np.max(np.abs(out - raw[s]))
         worst = max(worst, e)
     return worst
 
 
 @njit(nogil=True, cache=True)
-def midpoint_fit(raw: np.ndarray, decoded: np.ndarray, kind: int, shell: float, threshold: float) -> np.ndarray:
-    """Sample indices of the keys: ``raw (S, C)`` values, ``decoded (S, C)`` what each sample decodes to as a key,
-    ``kind`` 0 rotation, 1 translation, 2 scale; every interval's local error ends up under ``threshold``."""
+def midpoint_fit(
+    raw: np.ndarray, decoded: np.ndarray, kind: int, rotation: bool, shell: float, threshold: float
+) -> np.ndarray:
+    """Sample indices of the keys: ``raw (S, C)`` values, ``decoded (S, C)`` what each sample decodes to as a key
+    (rotations: unit quaternions, evaluated as the runtime does and normalised); ``kind`` says what the error is
+    (``LOCAL_*`` in metres at ``shell``, or ``COMPONENTS``). Splits until every interval is under ``threshold``."""
     n = raw.shape[0]
+    times = np.arange(n).astype(np.float64)
     prv = np.full(n, -1)
     nxt = np.full(n, -1)
-    err = np.zeros(n)
+    version = np.zeros(n, dtype=np.int64)
     nxt[0] = n - 1
     prv[n - 1] = 0
-    err[0] = _interval_error(raw, decoded, prv, nxt, 0, kind, shell)
+    # A max-heap of intervals by error (negated); an entry is stale once its interval's version moved on.
+    heap = [(-_interval_error(times, raw, decoded, prv, nxt, 0, kind, rotation, shell), 0, 0)]
     count = 2
-    while True:
-        worst, a = -1.0, 0
-        k = 0
-        while k != n - 1:
-            if err[k] > worst:
-                worst, a = err[k], k
-            k = nxt[k]
-        if worst <= threshold:
+    while heap:
+        neg, a, ver = heapq.heappop(heap)
+        if ver != version[a]:
+            continue
+        if -neg <= threshold:
             break
         b = nxt[a]
         m = (a + b) // 2
@@ -75,7 +84,9 @@ def midpoint_fit(raw: np.ndarray, decoded: np.ndarray, kind: int, shell: float, 
         # The new point changes the tangents of its neighbours: every interval whose window holds it.
         for c in (prv[a], a, m, b):
             if c >= 0 and c != n - 1:
-                err[c] = _interval_error(raw, decoded, prv, nxt, c, kind, shell)
+                version[c] += 1
+                e = _interval_error(times, raw, decoded, prv, nxt, c, kind, rotation, shell)
+                heapq.heappush(heap, (-e, c, version[c]))
     keys = np.empty(count, dtype=np.int64)
     k, i = 0, 0
     while True:
@@ -104,6 +115,6 @@ def fit_bitsquid(clip: Clip, kinds: np.ndarray, rotations: np.ndarray, threshold
         else:
             fields = bitsquid_vector_encode(raw, sub_track_name(clip, int(b), int(s)))
             decoded = bitsquid_vector_decode(fields)
-        keys = midpoint_fit(np.ascontiguousarray(raw), decoded, int(s), float(shell[b]), float(threshold))
+        keys = midpoint_fit(np.ascontiguousarray(raw), decoded, int(s), s == 0, float(shell[b]), float(threshold))
         tracks.append(EncodedTrack(int(b), int(s), BITSQUID, fields[keys], times=keys))
     return tracks

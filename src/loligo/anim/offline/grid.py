@@ -17,8 +17,9 @@ from numba import njit
 
 from loligo.anim.clip import Clip, TrackKind
 from loligo.anim.offline.bitpack import bit_length
+from loligo.anim.offline.fitting import COMPONENTS, midpoint_fit
 from loligo.anim.offline.objspace import max_vertex_error
-from loligo.anim.offline.packing import range_bits
+from loligo.anim.offline.packing import jump_blocks, range_bits, sparse_bits
 from loligo.anim.offline.quantize import grid_indices, smallest_three_encode, step_code
 from loligo.anim.offline.tracks import EncodedTrack
 from loligo.anim.runtime.formats import (
@@ -29,12 +30,19 @@ from loligo.anim.runtime.formats import (
     smallest_three_decode,
     step_from_code,
 )
-from loligo.anim.runtime.layout import GRID, MAX_RANGE_BITS, SEGMENT
+from loligo.anim.runtime.hermite import eval_curve
+from loligo.anim.runtime.jumps import SNAPSHOT_KEYS
+from loligo.anim.runtime.layout import GRID, MAX_RANGE_BITS, SEGMENT, SPARSE
 from loligo.math.quat import make_continuous, quat_conj, quat_mul, quat_normalize
 
 DROP_W_MIN = 0.5  # w of the relative rotation above this everywhere (within 120 degrees): store x, y, z only
 LOOSEN_FACTORS = (1.5, 1.2, 1.08)
 BISECTION_STEPS = 14
+# SPARSE tracks: how far (in grid steps) the curve between keys may stray from the target, and the range of
+# the factor that makes their steps finer to pay for it.
+SPARSE_TOLERANCE = 0.5
+SPARSE_MIN_FACTOR = 0.3
+SPARSE_BISECTION_STEPS = 6
 
 
 @dataclass
@@ -52,6 +60,7 @@ class GridProblem:
     base_steps: np.ndarray  # (T,) grid step per unit of the common scale
     raw_vertices: np.ndarray  # (S, B, 4, 3)
     raw_object_rotations: np.ndarray | None
+    jump_count: int
 
     def rest_pose(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Local poses ``(S, B, 4|3|3)`` holding the defaults and the decoded constants."""
@@ -74,6 +83,7 @@ def _object_rotations(local: np.ndarray, parents: np.ndarray) -> np.ndarray:
 def prepare(
     clip: Clip, kinds: np.ndarray, constants: dict, shell: np.ndarray, rotations: np.ndarray,
     raw_vertices: np.ndarray, bounds: np.ndarray, closed_loop: bool, rot_lever: np.ndarray, scale_lever: np.ndarray,
+    jump_interval: float,
 ) -> GridProblem:  # fmt: skip
     """Set up the search for ``clip`` whose sub-tracks are classified as ``kinds``; ``constants`` are the decoded
     constant values, ``rotations`` the continuous raw rotations, ``raw_vertices`` the reference shell vertices
@@ -94,10 +104,29 @@ def prepare(
     return GridProblem(
         clip, rotations, kinds, constants, shell, bounds, closed_loop, tracks, base, raw_vertices,
         _object_rotations(rotations, parents) if closed_loop else None,
+        len(jump_blocks(clip.num_samples, clip.sample_rate, jump_interval)),
     )  # fmt: skip
 
 
-def _encode_rotation(target: np.ndarray, step: float, code: int) -> tuple[EncodedTrack, np.ndarray]:
+def _sparse_or_grid(
+    enc: EncodedTrack, target: np.ndarray, values: np.ndarray, step: float, tolerance: float | None
+) -> np.ndarray:
+    """Keep ``enc`` as a GRID track (``tolerance`` None) or turn it SPARSE: Hermite keys on the samples that
+    ``midpoint_fit`` needs so that no component is further than ``tolerance`` from ``target``. Returns the
+    curve values at every sample (rotations not yet normalised)."""
+    if tolerance is None:
+        return values
+    rotation = enc.sub_track == 0
+    keys = midpoint_fit(np.ascontiguousarray(target), values, COMPONENTS, rotation, 1.0, tolerance)
+    enc.encoding, enc.times, enc.fields = SPARSE, keys, enc.fields[keys]
+    out = np.empty_like(values)
+    eval_curve(keys.astype(np.float64), values[keys], np.arange(values.shape[0], dtype=np.float64), rotation, out)
+    return out
+
+
+def _encode_rotation(
+    target: np.ndarray, step: float, code: int, tolerance: float | None
+) -> tuple[EncodedTrack, np.ndarray]:
     target = make_continuous(quat_normalize(target), axis=0)
     mean = quat_normalize(target.mean(axis=0))
     ref_fields = smallest_three_encode(mean[None], REFERENCE_BITS)
@@ -109,13 +138,16 @@ def _encode_rotation(target: np.ndarray, step: float, code: int) -> tuple[Encode
     width = 3 if drop_w else 4
     q = grid_indices(rel[:, :width], step)
     v = grid_values(q, step)
-    decoded = finish_rotations(restore_w(v) if drop_w else v, ref)
     enc = EncodedTrack(-1, 0, GRID, q, step_code=code, drop_w=drop_w, reference_fields=ref_fields[0])
-    return enc, decoded
+    curve = _sparse_or_grid(enc, rel, restore_w(v) if drop_w else v, step, tolerance)
+    return enc, finish_rotations(curve, ref)
 
 
-def decode_with_steps(problem: GridProblem, steps: np.ndarray) -> tuple[list[EncodedTrack], tuple[np.ndarray, ...]]:
-    """Encode every animated track at grid ``steps (T,)`` and return the encodings and the decoded local pose."""
+def decode_with_steps(
+    problem: GridProblem, steps: np.ndarray, sparse: np.ndarray | None = None
+) -> tuple[list[EncodedTrack], tuple[np.ndarray, ...]]:
+    """Encode every animated track at grid ``steps (T,)`` (as SPARSE where ``sparse (T,)`` says so) and return the
+    encodings and the decoded local pose."""
     clip = problem.clip
     pose = problem.rest_pose()
     rot = pose[0]
@@ -130,14 +162,16 @@ def decode_with_steps(problem: GridProblem, steps: np.ndarray) -> tuple[list[Enc
             s = problem.tracks[j][1]
             code = step_code(float(steps[j]))
             step = float(step_from_code(code))
+            tolerance = SPARSE_TOLERANCE * step if sparse is not None and sparse[j] else None
             if s == 0:
                 target = raw[0][:, b]
                 if obj is not None and p >= 0:
                     target = quat_mul(quat_conj(obj[:, p]), problem.raw_object_rotations[:, b])
-                enc, decoded = _encode_rotation(target, step, code)
+                enc, decoded = _encode_rotation(target, step, code, tolerance)
             else:
                 q = grid_indices(raw[s][:, b], step)
-                enc, decoded = EncodedTrack(-1, s, GRID, q, step_code=code), grid_values(q, step)
+                enc = EncodedTrack(-1, s, GRID, q, step_code=code)
+                decoded = _sparse_or_grid(enc, raw[s][:, b], grid_values(q, step), step, tolerance)
             enc.bone = b
             pose[s][:, b] = decoded
             encoded.append(enc)
@@ -263,8 +297,8 @@ def _fast_pose(steps, tbone, tsub, rot, tr, sc, raw_rot, raw_tr, raw_sc, raw_obj
     return True
 
 
-def track_bits(enc: EncodedTrack) -> int:
-    """Bits a GRID track costs in the header and the stream."""
+def track_bits(enc: EncodedTrack, stream: bool = True) -> int:
+    """Bits a GRID track costs in the header and (``stream``) the stream."""
     q = enc.fields
     n, c = q.shape
     qmin = q.min(axis=0)
@@ -276,14 +310,15 @@ def track_bits(enc: EncodedTrack) -> int:
     per_seg = (lbits + rbits).sum() * segs.shape[0]
     keys = (bits * SEGMENT).sum() - (bits[-1] * pad).sum()
     header = 18 + (48 if enc.sub_track == 0 else 0) + c * 6 + sum(6 + 2 * bit_length(abs(int(v)) + 1) for v in qmin)
-    return int(per_seg + keys + header)
+    return int(per_seg + keys + header) if stream else int(header)
 
 
-def search(problem: GridProblem, target: float) -> np.ndarray:
-    """Grid steps ``(T,)`` that keep every bone's error under ``target`` times its bound, in as few bits as found."""
+def search(problem: GridProblem, target: float) -> tuple[np.ndarray, np.ndarray]:
+    """Grid steps ``(T,)`` and SPARSE flags ``(T,)`` that keep every bone's error under ``target`` times its bound,
+    in as few bits as found."""
     base = problem.base_steps.copy()
     if base.size == 0:
-        return base
+        return base, np.zeros(0, dtype=bool)
     # A step so fine that a range needs more than MAX_RANGE_BITS is never useful.
     lo_scale, hi_scale = 1e-6, 1.0
 
@@ -321,4 +356,55 @@ def search(problem: GridProblem, target: float) -> np.ndarray:
             trial[j] *= factor
             if ok(trial):
                 steps = trial
-    return steps
+    return _try_sparse(problem, steps, target, [track_bits(e) for e in decode_with_steps(problem, steps)[0]])
+
+
+def _sparse_cost(problem: GridProblem, enc: EncodedTrack) -> int:
+    """Bits of a SPARSE track: header, stream and its snapshot in every jump frame."""
+    index_bits = problem.clip.num_samples.bit_length()
+    rbits = range_bits(enc.fields)
+    snapshot = 3 + index_bits + SNAPSHOT_KEYS * (index_bits + int(rbits.sum())) + SEGMENT
+    snapshot += int((bit_length(rbits) + rbits).sum())
+    header = track_bits(enc, stream=False) + index_bits
+    return header + sparse_bits(enc) + problem.jump_count * snapshot
+
+
+def _try_sparse(
+    problem: GridProblem, steps: np.ndarray, target: float, grid_bits: list[int]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Turn the tracks whose Hermite keys cost less than every sample SPARSE, with their steps made finer (by one
+    factor, bisected) until the clip verifies again; keep that only if the whole clip is smaller."""
+    none = np.zeros(len(steps), dtype=bool)
+    if problem.clip.num_samples < 2 * SEGMENT:
+        return steps, none
+    every = np.ones(len(steps), dtype=bool)
+    flags = np.array([_sparse_cost(problem, e) < g for e, g in zip(decode_with_steps(problem, steps, every)[0],
+                                                                      grid_bits, strict=True)])  # fmt: skip
+    if not flags.any():
+        return steps, none
+
+    def trial(factor: float) -> tuple[bool, np.ndarray, int]:
+        trial_steps = np.where(flags, steps * factor, steps)
+        encoded, pose = decode_with_steps(problem, trial_steps, flags)
+        err = max_vertex_error(
+            *pose, problem.clip.skeleton.parents, problem.shell, problem.raw_vertices, problem.bounds, target
+        )
+        bits = sum(_sparse_cost(problem, e) if e.encoding == SPARSE else track_bits(e) for e in encoded)
+        return err <= target, trial_steps, bits
+
+    lo, hi = SPARSE_MIN_FACTOR, 1.0
+    good, best_steps, best_bits = trial(hi)
+    if not good:
+        good, best_steps, best_bits = trial(lo)
+        if not good:
+            return steps, none
+        for _ in range(SPARSE_BISECTION_STEPS):
+            mid = np.sqrt(lo * hi)
+            fits, mid_steps, mid_bits = trial(mid)
+            if fits:
+                lo, best_steps, best_bits = mid, mid_steps, mid_bits
+            else:
+                hi = mid
+    if best_bits < sum(grid_bits):
+        return best_steps, flags
+    return steps, none

@@ -14,7 +14,7 @@ from loligo.anim.clip import Clip
 from loligo.anim.runtime.bits import padded
 from loligo.anim.runtime.decode import evaluate, evaluate_window
 from loligo.anim.runtime.jumps import JumpFrame, jump_for, parse_jumps
-from loligo.anim.runtime.layout import GRID, SEGMENT, TrackLayout, parse_header
+from loligo.anim.runtime.layout import BITSQUID, GRID, SEGMENT, TrackLayout, parse_header
 from loligo.anim.runtime.stream import StreamState
 from loligo.anim.skeleton import Skeleton
 from loligo.errors import FormatError
@@ -91,8 +91,8 @@ class CompressedClip:
         self._source = source
         if self.layout.parents.shape[0] != b:
             raise bad(f"the track table has {self.layout.parents.shape[0]} bones, the names {b}")
-        # Every GRID segment record takes at least 2 bits: a sample count beyond that is damage, not a clip.
-        if np.any(self.layout.encoding == GRID) and self.num_samples > 8 * self.stream_bits + SEGMENT:
+        # Every GRID or SPARSE segment record takes bits: a sample count beyond that is damage, not a clip.
+        if np.any(self.layout.encoding != BITSQUID) and self.num_samples > 8 * self.stream_bits + SEGMENT:
             raise bad(f"{self.num_samples} samples cannot fit a stream of {self.stream_bits} bits")
         self.decode_keys()  # a damaged stream is found at load, not during playback
         _ = self.jump_frames
@@ -196,7 +196,7 @@ class CompressedClip:
         lay = self.layout
         state = StreamState(lay)
         off = state.key_offset
-        grid = lay.time_bits == 0
+        grid = lay.encoding == GRID
         state.next_key[grid] = 0 if jump.block == 0 else jump.block + 2
         state.first_key[grid] = state.next_key[grid]
         for j, first in jump.first.items():
@@ -204,6 +204,9 @@ class CompressedClip:
             state.key_time[off[j] + first : off[j] + first + n] = jump.times[j]
             state.key_fields[off[j] + first : off[j] + first + n] = jump.fields[j]
             state.first_key[j], state.next_key[j] = first, first + n
+            if j in jump.segment:
+                state.mask_left[j], state.seg_bits[j], state.seg_base[j] = jump.segment[j]
+                state.cur_seg[j] = int(jump.times[j][-1]) // SEGMENT
         state.run(self._stream_buf, self.stream_bits, jump.bit_offset, jump.block, f + 1, self._where)
         rot, tr, sc = evaluate_window(lay, state.key_time, state.key_fields, state.first_key, state.next_key, x)
         return rot[0], tr[0], sc[0]

@@ -13,14 +13,14 @@ from loligo.anim.runtime.formats import (
     smallest_three_decode,
 )
 from loligo.anim.runtime.hermite import eval_curve, eval_segment, segment_of
-from loligo.anim.runtime.layout import GRID, TrackLayout
+from loligo.anim.runtime.layout import BITSQUID, TrackLayout
 
 
 def key_values(layout: TrackLayout, j: int, fields: np.ndarray) -> np.ndarray:
     """Curve point values of track ``j`` from its quantized ``fields (n, 4)``: ``(n, 4)`` for rotations (not yet
     normalised, before the reference), ``(n, 3)`` for translations (metres) and scales."""
     rotation = layout.sub_track[j] == 0
-    if layout.encoding[j] == GRID:
+    if layout.encoding[j] != BITSQUID:
         v = grid_values(fields[:, : layout.n_fields[j]], layout.step[j])
         return restore_w(v) if rotation and layout.drop_w[j] else v
     if rotation:

@@ -12,6 +12,8 @@ Header layout (bit fields, least significant bit first; see ``docs/compression.m
    - ``GRID`` (default profile, every sample a key): rotations a bit "w dropped" and a reference
      quaternion (smallest three, 2 + 3 x 15 bits); the step code (16 bits); per stored component the
      smallest grid index (6-bit length + zigzag) and the bits of the track's index range (6 bits);
+   - ``SPARSE`` (default profile, Hermite keys on some samples): as ``GRID``, then the number of keys in
+     ``bit_length(S)`` bits;
    - ``BITSQUID`` (the post's curve points): the number of keys - 1 (16 bits).
 """
 
@@ -34,10 +36,11 @@ from loligo.anim.runtime.formats import (
     step_from_code,
 )
 
-SEGMENT = 16  # samples per segment of a GRID track: each segment carries its own index range in the stream
+SEGMENT = 16  # samples per segment of a GRID or SPARSE track: each carries its own index range in the stream
 GRID = 0
 BITSQUID = 1
-ENCODINGS = ("grid", "bitsquid")
+SPARSE = 2
+ENCODINGS = ("grid", "bitsquid", "sparse")
 MAX_FIELDS = 4
 MAX_RANGE_BITS = 40
 CONSTANT_LENGTH_BITS = 5
@@ -82,9 +85,9 @@ class TrackLayout:
         """Index of every track's first key in the flat key arrays, ``(T + 1,)``."""
         return np.concatenate(([0], np.cumsum(self.n_keys))).astype(np.int64)
 
-    def keyed_tracks(self) -> np.ndarray:
-        """Indices of the tracks with explicit key times (their windows go into jump frames)."""
-        return np.flatnonzero(self.time_bits > 0)
+    def snapshot_tracks(self) -> np.ndarray:
+        """Indices of the tracks whose keys do not fall on every sample (their windows go into jump frames)."""
+        return np.flatnonzero(self.encoding != GRID)
 
 
 def parse_header(data: bytes, num_samples: int, source: str) -> TrackLayout:
@@ -140,7 +143,7 @@ def parse_header(data: bytes, num_samples: int, source: str) -> TrackLayout:
     for j, s in enumerate(lay.sub_track):
         enc = r.bits(2)
         lay.encoding[j] = enc
-        if enc == GRID:
+        if enc in (GRID, SPARSE):
             lay.n_keys[j] = num_samples
             width = 3
             if s == 0:
@@ -157,6 +160,10 @@ def parse_header(data: bytes, num_samples: int, source: str) -> TrackLayout:
                     raise r.fail(f"track {j}: {rb} range bits, at most {MAX_RANGE_BITS}")
                 lay.range_bits[j, c] = rb
                 lay.len_bits[j, c] = rb.bit_length()
+            if enc == SPARSE:
+                lay.n_keys[j] = r.bits(num_samples.bit_length())
+                if not 2 <= lay.n_keys[j] <= num_samples:
+                    raise r.fail(f"track {j}: {lay.n_keys[j]} keys, expected 2 to {num_samples}")
         elif enc == BITSQUID:
             lay.n_keys[j] = r.bits(16) + 1
             if lay.n_keys[j] < 2:

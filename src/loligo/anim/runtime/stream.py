@@ -6,6 +6,8 @@ by track in table order, every key whose ``t_{k-2}`` is ``f`` (block 0: keys 0, 
 record is implied by that order: a decoder that knows where each track is knows which tracks have a key in
 the block, so no index is spent per key. A ``GRID`` track's key ``k`` with ``k % 16 == 0`` is preceded by its
 segment record (per component: bits per key, then the segment's smallest index relative to the track's).
+A ``SPARSE`` track has keys on some samples only: before its next key come the records of the segments up to
+the one holding it, each a 16-bit mask of the segment's samples that are keys, then (if any) its range.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import numpy as np
 from numba import njit
 
 from loligo.anim.runtime.bits import read_bits
-from loligo.anim.runtime.layout import GRID, SEGMENT, TrackLayout
+from loligo.anim.runtime.layout import BITSQUID, GRID, SEGMENT, SPARSE, TrackLayout
 from loligo.errors import FormatError
 
 ERR_TRUNCATED = 1
@@ -28,45 +30,74 @@ _MESSAGES = {
 
 
 @njit(nogil=True, cache=True)
+def _read_range(stream, nbits, pos, j, n_fields, len_bits, range_bits, qmin, seg_bits, seg_base):
+    """A segment's range record (per component: bits per key, smallest index); returns ``(pos, error code)``."""
+    for c in range(n_fields[j]):
+        if pos + len_bits[j, c] + range_bits[j, c] > nbits:
+            return pos, ERR_TRUNCATED
+        b = read_bits(stream, pos, len_bits[j, c])
+        pos += len_bits[j, c]
+        if b > range_bits[j, c]:
+            return pos, ERR_SEGMENT
+        seg_bits[j, c] = b
+        seg_base[j, c] = qmin[j, c] + read_bits(stream, pos, range_bits[j, c])
+        pos += range_bits[j, c]
+    return pos, 0
+
+
+@njit(nogil=True, cache=True)
 def decode_blocks(
     stream, nbits, pos, first_block, end_block, encoding, n_keys, key_offset, n_fields, time_bits, field_bits,
-    len_bits, range_bits, qmin, num_samples, next_key, seg_bits, seg_base, key_time, key_fields, bits_used,
+    len_bits, range_bits, qmin, num_samples, next_key, seg_bits, seg_base, cur_seg, mask_left, key_time,
+    key_fields, bits_used,
 ):  # fmt: skip
     """Read blocks ``first_block .. end_block-1`` starting at bit ``pos``; returns ``(pos, error code)``.
 
     Keys land in ``key_time (K,)`` (samples) and ``key_fields (K, 4)`` (quantized fields) at
-    ``key_offset[j] + k``; ``next_key``, ``seg_bits`` and ``seg_base`` carry each track's place between calls;
-    ``bits_used (T, 2)`` accumulates segment-record and key bits per track.
+    ``key_offset[j] + k``; ``next_key``, ``seg_bits``, ``seg_base`` and (SPARSE) ``cur_seg``, ``mask_left``
+    carry each track's place between calls; ``bits_used (T, 2)`` accumulates record and key bits per track.
     """
+    n_seg = (num_samples + SEGMENT - 1) // SEGMENT
     for f in range(first_block, end_block):
         for j in range(encoding.shape[0]):
             off = key_offset[j]
+            enc = encoding[j]
             while next_key[j] < n_keys[j]:
                 k = next_key[j]
-                # A GRID track's key times are its indices; a keyed track's come from the key read two before.
-                if k > 2 and (k - 2 if encoding[j] == GRID else key_time[off + k - 2]) > f:
+                # A GRID track's key times are its indices; the others' come from the key read two before.
+                if k > 2 and (k - 2 if enc == GRID else key_time[off + k - 2]) > f:
                     break
                 start = pos
-                if encoding[j] == GRID:
+                if enc == GRID:
                     if k % SEGMENT == 0:
-                        for c in range(n_fields[j]):
-                            if pos + len_bits[j, c] + range_bits[j, c] > nbits:
-                                return pos, ERR_TRUNCATED
-                            b = read_bits(stream, pos, len_bits[j, c])
-                            pos += len_bits[j, c]
-                            if b > range_bits[j, c]:
-                                return pos, ERR_SEGMENT
-                            seg_bits[j, c] = b
-                            seg_base[j, c] = qmin[j, c] + read_bits(stream, pos, range_bits[j, c])
-                            pos += range_bits[j, c]
+                        pos, err = _read_range(stream, nbits, pos, j, n_fields, len_bits, range_bits, qmin, seg_bits,
+                                               seg_base)  # fmt: skip
+                        if err:
+                            return pos, err
                         bits_used[j, 0] += pos - start
                         start = pos
-                    for c in range(n_fields[j]):
-                        if pos + seg_bits[j, c] > nbits:
+                    t = k
+                elif enc == SPARSE:
+                    # Segment records (a 16-bit key mask, then the range if any key) come right before the next key.
+                    while mask_left[j] == 0:
+                        if cur_seg[j] + 1 >= n_seg or pos + SEGMENT > nbits:
                             return pos, ERR_TRUNCATED
-                        key_fields[off + k, c] = seg_base[j, c] + read_bits(stream, pos, seg_bits[j, c])
-                        pos += seg_bits[j, c]
-                    key_time[off + k] = k
+                        cur_seg[j] += 1
+                        mask = read_bits(stream, pos, SEGMENT)
+                        pos += SEGMENT
+                        if mask:
+                            pos, err = _read_range(stream, nbits, pos, j, n_fields, len_bits, range_bits, qmin,
+                                                   seg_bits, seg_base)  # fmt: skip
+                            if err:
+                                return pos, err
+                        mask_left[j] = mask
+                    bits_used[j, 0] += pos - start
+                    start = pos
+                    low = 0
+                    while not (mask_left[j] >> low) & 1:
+                        low += 1
+                    mask_left[j] &= mask_left[j] - 1
+                    t = cur_seg[j] * SEGMENT + low
                 else:
                     need = time_bits[j]
                     for c in range(n_fields[j]):
@@ -75,14 +106,22 @@ def decode_blocks(
                         return pos, ERR_TRUNCATED
                     t = read_bits(stream, pos, time_bits[j])
                     pos += time_bits[j]
+                if enc != GRID:
                     if (k == 0 and t != 0) or (k > 0 and t <= key_time[off + k - 1]) or t > num_samples - 1:
                         return pos, ERR_TIME
                     if k == n_keys[j] - 1 and t != num_samples - 1:
                         return pos, ERR_TIME
-                    key_time[off + k] = t
+                key_time[off + k] = t
+                if enc == BITSQUID:
                     for c in range(n_fields[j]):
                         key_fields[off + k, c] = read_bits(stream, pos, field_bits[j, c])
                         pos += field_bits[j, c]
+                else:
+                    for c in range(n_fields[j]):
+                        if pos + seg_bits[j, c] > nbits:
+                            return pos, ERR_TRUNCATED
+                        key_fields[off + k, c] = seg_base[j, c] + read_bits(stream, pos, seg_bits[j, c])
+                        pos += seg_bits[j, c]
                 bits_used[j, 1] += pos - start
                 next_key[j] = k + 1
     return pos, 0
@@ -99,6 +138,8 @@ class StreamState:
         self.next_key = np.zeros(t, dtype=np.int64)
         self.seg_bits = np.zeros((t, 4), dtype=np.int64)
         self.seg_base = np.zeros((t, 4), dtype=np.int64)
+        self.cur_seg = np.full(t, -1, dtype=np.int64)
+        self.mask_left = np.zeros(t, dtype=np.int64)
         self.key_time = np.zeros(total)
         self.key_fields = np.zeros((total, 4), dtype=np.int64)
         self.bits_used = np.zeros((t, 2), dtype=np.int64)
@@ -110,7 +151,7 @@ class StreamState:
         pos, err = decode_blocks(
             stream, nbits, pos, first_block, end_block, lay.encoding, lay.n_keys, self.key_offset, lay.n_fields,
             lay.time_bits, lay.field_bits, lay.len_bits, lay.range_bits, lay.qmin, lay.num_samples, self.next_key,
-            self.seg_bits, self.seg_base, self.key_time, self.key_fields, self.bits_used,
+            self.seg_bits, self.seg_base, self.cur_seg, self.mask_left, self.key_time, self.key_fields, self.bits_used,
         )  # fmt: skip
         if err:
             raise FormatError(_MESSAGES[err], source=source, where=f"key stream bit {pos}")
