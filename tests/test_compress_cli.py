@@ -98,6 +98,7 @@ def test_stats_accounts_for_every_byte(tmp_path):
     assert st["by_track_type"]["rotation"]["keys"] == st["by_track_type"]["rotation"]["tracks"] * st["samples"]
     assert 0 < st["by_track_type"]["rotation"]["bits_per_key"] < 64
     assert st["jump_frames"] >= 7 and st["jump_frame_share"] < 0.02
+    assert sum(st["encodings"].values()) == sum(t["tracks"] for t in st["by_track_type"].values())
     text = run("stats", lanim)
     assert "jump frames" in text and "bits per key" in text
 

@@ -188,6 +188,7 @@ def decompress_cmd(
 def clip_stats(path: Path) -> dict:
     """Where the bytes of a .lanim file go: parts, key bits by track type, bits per key, keys per track."""
     from loligo.anim.runtime import CompressedClip
+    from loligo.anim.runtime.layout import ENCODINGS
 
     cc = CompressedClip.load(path)
     lay = cc.layout
@@ -211,6 +212,7 @@ def clip_stats(path: Path) -> dict:
             name: {k: int(np.count_nonzero(lay.kinds[:, s] == v)) for k, v in (("default", 0), ("constant", 1),
                    ("animated", 2))} for s, name in enumerate(SUB_TRACKS)},
         "by_track_type": by_type, "jump_frames": len(cc.jump_frames) - 1,
+        "encodings": {name: int(np.count_nonzero(lay.encoding == i)) for i, name in enumerate(ENCODINGS)},
         "jump_frame_share": sizes["jump_frames"] / sizes["compressed"],
         "keys_per_track": {"mean": float(keys_per_track.mean()) if keys_per_track.size else 0.0,
                            "min": int(keys_per_track.min()) if keys_per_track.size else 0,
@@ -260,6 +262,7 @@ def stats_cmd(
         )
     console.print(tracks)
     kp = st["keys_per_track"]
+    console.print("animated tracks by encoding: " + ", ".join(f"{k} {v}" for k, v in st["encodings"].items()))
     console.print(f"keys per animated track: mean {kp['mean']:.1f} (min {kp['min']}, max {kp['max']}), "
                   f"{st['keys_per_track_per_second']:.1f} per second; {st['jump_frames']} jump frames "
                   f"({st['jump_frame_share']:.2%} of the compressed size)")  # fmt: skip
