@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 
 from loligo.anim.clip import Clip, TrackKind
+from loligo.anim.offline.fitting import fit_bitsquid
+from loligo.anim.offline.grid import decode_with_steps, prepare, search
 from loligo.anim.offline.objspace import shell_vertices, vertex_errors
 from loligo.anim.offline.packing import write_header, write_jumps, write_stream
 from loligo.anim.offline.tracks import Constants, EncodedTrack, classify, continuous_rotations, encode_constants, levers
@@ -55,8 +57,9 @@ def compress(
 
     ``profile="default"``: no raw sample of any bone has an object-space error (3 vertices at ``shell`` metres
     on the bone's local axes, whole hierarchy) above ``error`` metres; ``error`` and ``shell`` are one distance
-    or one per bone ``(B,)``. ``profile="bitsquid"``: the BitSquid post's curve fitting and fixed formats, with ``error`` the
-    local-space threshold per track (the object-space error it reaches is whatever the formats allow).
+    or one per bone ``(B,)``. ``profile="bitsquid"``: the BitSquid post's curve fitting and fixed formats, with
+    ``error`` the local-space threshold per track (the object-space error it reaches is whatever the formats
+    allow).
     ``jump_interval``: seconds between jump frames. Raises :class:`CompressionError` if it cannot be done.
     """
     if profile not in PROFILES:
@@ -80,12 +83,8 @@ def compress(
     options = {"profile": profile, "threshold": error, "shell": float(shells.max()), "jump_interval": jump_interval,
                "source": source}  # fmt: skip
     if profile == "bitsquid":
-        from loligo.anim.offline.fitting import fit_bitsquid
-
         tracks = fit_bitsquid(clip, kinds, rotations, error, shells)
         return assemble(clip, kinds, constants, tracks, **options)
-
-    from loligo.anim.offline.grid import decode_with_steps, prepare, search
 
     problem = prepare(
         clip, kinds, constants.values, shells, rotations, raw_vertices, bounds, closed_loop, rot_lever, scale_lever,
