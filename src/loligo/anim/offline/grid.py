@@ -36,7 +36,7 @@ from loligo.anim.runtime.layout import GRID, MAX_RANGE_BITS, SEGMENT, SPARSE
 from loligo.math.quat import make_continuous, quat_conj, quat_mul, quat_normalize
 
 DROP_W_MIN = 0.5  # w of the relative rotation above this everywhere (within 120 degrees): store x, y, z only
-LOOSEN_FACTORS = (1.5, 1.2, 1.08)
+LOOSEN_FACTORS = (1.5, 1.2, 1.08) * 2  # a second round still finds room (0.6 % on seven clips)
 BISECTION_STEPS = 14
 # SPARSE tracks: how far (in grid steps) the curve between keys may stray from the target, and the range of
 # the factor that makes their steps finer to pay for it.
@@ -219,12 +219,12 @@ def _reference(mean, bits, out):
 
 
 @njit(nogil=True, cache=True)
-def _fast_pose(steps, tbone, tsub, rot, tr, sc, raw_rot, raw_tr, raw_sc, raw_obj, parents, closed):
-    """What ``decode_with_steps`` decodes, written into ``rot, tr, sc`` (which hold the constants); False when a
-    track's index range would need more than ``MAX_RANGE_BITS``. Same arithmetic, for the search loop only:
+def _fast_pose(steps, tbone, tsub, rot, tr, sc, obj, raw_rot, raw_tr, raw_sc, raw_obj, parents, closed, active):
+    """What ``decode_with_steps`` decodes for the ``active (B,)`` bones, written into ``rot, tr, sc`` (which hold
+    the constants) and ``obj`` (object rotations, closed loop; the other bones' are read from it); False when
+    a track's index range would need more than ``MAX_RANGE_BITS``. Same arithmetic, for the search loop only:
     the final clip is always verified through the runtime decoder."""
     n_s, n_b = rot.shape[0], rot.shape[1]
-    obj = np.empty((n_s, n_b, 4))
     target = np.empty((n_s, 4))
     conj = np.empty(4)
     mean = np.empty(4)
@@ -235,6 +235,10 @@ def _fast_pose(steps, tbone, tsub, rot, tr, sc, raw_rot, raw_tr, raw_sc, raw_obj
     j = 0
     for b in range(n_b):
         p = parents[b]
+        if not active[b]:
+            while j < steps.shape[0] and tbone[j] == b:
+                j += 1
+            continue
         while j < steps.shape[0] and tbone[j] == b:
             s, step = tsub[j], steps[j]
             j += 1
@@ -313,6 +317,15 @@ def track_bits(enc: EncodedTrack, stream: bool = True) -> int:
     return int(per_seg + keys + header) if stream else int(header)
 
 
+def _subtree(parents: np.ndarray, bone: int) -> np.ndarray:
+    """Mask ``(B,)`` of ``bone`` and every bone below it."""
+    mask = np.zeros(parents.shape[0], dtype=bool)
+    mask[bone] = True
+    for c in range(bone + 1, parents.shape[0]):
+        mask[c] = parents[c] >= 0 and mask[parents[c]]
+    return mask
+
+
 def search(problem: GridProblem, target: float) -> tuple[np.ndarray, np.ndarray]:
     """Grid steps ``(T,)`` and SPARSE flags ``(T,)`` that keep every bone's error under ``target`` times its bound,
     in as few bits as found."""
@@ -323,21 +336,27 @@ def search(problem: GridProblem, target: float) -> tuple[np.ndarray, np.ndarray]
     lo_scale, hi_scale = 1e-6, 1.0
 
     clip = problem.clip
+    parents = clip.skeleton.parents
     tbone = np.array([b for b, _ in problem.tracks], dtype=np.int64)
     tsub = np.array([s for _, s in problem.tracks], dtype=np.int64)
-    pose0 = problem.rest_pose()
     raw_obj = problem.raw_object_rotations if problem.closed_loop else problem.rotations
+    everything = np.ones(clip.num_bones, dtype=bool)
+
+    def run(steps: np.ndarray, pose: tuple[np.ndarray, ...], active: np.ndarray) -> bool:
+        """Decode the ``active`` bones into ``pose`` (rot, tr, sc, obj) and check them."""
+        decoded = np.array([step_from_code(step_code(float(x))) for x in steps])
+        if not _fast_pose(decoded, tbone, tsub, *pose, problem.rotations, clip.translations, clip.scales, raw_obj,
+                          parents, problem.closed_loop, active):  # fmt: skip
+            return False
+        err = max_vertex_error(*pose[:3], parents, problem.shell, problem.raw_vertices, problem.bounds, target, active)
+        return err <= target
+
+    def fresh_pose() -> tuple[np.ndarray, ...]:
+        rot, tr, sc = problem.rest_pose()
+        return rot, tr, sc, np.empty_like(rot)
 
     def ok(steps: np.ndarray) -> bool:
-        decoded = np.array([step_from_code(step_code(float(x))) for x in steps])
-        rot, tr, sc = (a.copy() for a in pose0)
-        if not _fast_pose(decoded, tbone, tsub, rot, tr, sc, problem.rotations, clip.translations, clip.scales,
-                          raw_obj, clip.skeleton.parents, problem.closed_loop):  # fmt: skip
-            return False
-        err = max_vertex_error(
-            rot, tr, sc, clip.skeleton.parents, problem.shell, problem.raw_vertices, problem.bounds, target
-        )
-        return err <= target
+        return run(steps, fresh_pose(), everything)
 
     while ok(base * hi_scale) and hi_scale < 1e6:
         lo_scale, hi_scale = hi_scale, hi_scale * 4.0
@@ -350,12 +369,20 @@ def search(problem: GridProblem, target: float) -> tuple[np.ndarray, np.ndarray]
     steps = base * lo_scale
     encoded, _ = decode_with_steps(problem, steps)
     order = np.argsort([-track_bits(e) for e in encoded], kind="stable")
+    # Loosening one track changes only its bone's subtree (closed loop reads the parents): decode and check that.
+    pose = fresh_pose()
+    run(steps, pose, everything)
     for factor in LOOSEN_FACTORS:
         for j in order:
+            subtree = _subtree(parents, int(tbone[j]))
+            saved = [a[:, subtree].copy() for a in pose]
             trial = steps.copy()
             trial[j] *= factor
-            if ok(trial):
+            if run(trial, pose, subtree):
                 steps = trial
+            else:
+                for a, v in zip(pose, saved, strict=True):
+                    a[:, subtree] = v
     return _try_sparse(problem, steps, target, [track_bits(e) for e in decode_with_steps(problem, steps)[0]])
 
 
@@ -387,8 +414,9 @@ def _try_sparse(
         trial_steps = np.where(flags, steps * factor, steps)
         encoded, pose = decode_with_steps(problem, trial_steps, flags)
         err = max_vertex_error(
-            *pose, problem.clip.skeleton.parents, problem.shell, problem.raw_vertices, problem.bounds, target
-        )
+            *pose, problem.clip.skeleton.parents, problem.shell, problem.raw_vertices, problem.bounds, target,
+            np.ones(problem.clip.num_bones, dtype=bool),
+        )  # fmt: skip
         bits = sum(_sparse_cost(problem, e) if e.encoding == SPARSE else track_bits(e) for e in encoded)
         return err <= target, trial_steps, bits
 

@@ -8,10 +8,13 @@ from numba import njit
 
 
 @njit(nogil=True, cache=True)
-def _world_affine(rot, tr, sc, parents, s, world):
-    """Object-space 3x4 affine matrices of every bone at sample ``s`` into ``world (B, 3, 4)``."""
+def _world_affine(rot, tr, sc, parents, s, world, needed):
+    """Object-space 3x4 affine matrices at sample ``s`` of the ``needed (B,)`` bones (with their ancestors)
+    into ``world (B, 3, 4)``."""
     local = np.empty((3, 4))
     for b in range(rot.shape[1]):
+        if not needed[b]:
+            continue
         x, y, z, w = rot[s, b, 0], rot[s, b, 1], rot[s, b, 2], rot[s, b, 3]
         local[0, 0] = (1 - 2 * (y * y + z * z)) * sc[s, b, 0]
         local[0, 1] = 2 * (x * y - w * z) * sc[s, b, 1]
@@ -42,8 +45,9 @@ def shell_vertices(
     n_s, n_b = rot.shape[0], rot.shape[1]
     out = np.empty((n_s, n_b, 4, 3))
     world = np.empty((n_b, 3, 4))
+    needed = np.ones(n_b, dtype=np.bool_)
     for s in range(n_s):
-        _world_affine(rot, tr, sc, parents, s, world)
+        _world_affine(rot, tr, sc, parents, s, world, needed)
         for b in range(n_b):
             for r in range(3):
                 out[s, b, 0, r] = world[b, r, 3]
@@ -53,15 +57,22 @@ def shell_vertices(
 
 
 @njit(nogil=True, cache=True)
-def max_vertex_error(rot, tr, sc, parents, shell, reference, bound, limit):
-    """Largest vertex error of a local pose against ``reference`` vertices (``shell_vertices``) as a share of
-    each bone's ``bound (B,)`` (metres); stops early, returning a value above ``limit``, once one is over it."""
+def max_vertex_error(rot, tr, sc, parents, shell, reference, bound, limit, check):
+    """Largest vertex error of the ``check (B,)`` bones of a local pose against ``reference`` vertices
+    (``shell_vertices``) as a share of each bone's ``bound (B,)`` (metres); stops early, returning a value above
+    ``limit``, once one is over it."""
     n_s, n_b = rot.shape[0], rot.shape[1]
     world = np.empty((n_b, 3, 4))
+    needed = check.copy()
+    for b in range(n_b - 1, -1, -1):
+        if needed[b] and parents[b] >= 0:
+            needed[parents[b]] = True
     worst = 0.0
     for s in range(n_s):
-        _world_affine(rot, tr, sc, parents, s, world)
+        _world_affine(rot, tr, sc, parents, s, world, needed)
         for b in range(n_b):
+            if not check[b]:
+                continue
             for k in range(3):
                 d2 = 0.0
                 for r in range(3):
