@@ -20,7 +20,7 @@ from loligo.anim.offline.bitpack import bit_length
 from loligo.anim.offline.fitting import COMPONENTS, midpoint_fit
 from loligo.anim.offline.objspace import max_vertex_error
 from loligo.anim.offline.packing import jump_blocks, range_bits, sparse_bits
-from loligo.anim.offline.quantize import grid_indices, smallest_three_encode, step_code
+from loligo.anim.offline.quantize import grid_indices, smallest_three_encode, step_code, step_codes
 from loligo.anim.offline.tracks import EncodedTrack
 from loligo.anim.runtime.formats import (
     REFERENCE_BITS,
@@ -344,7 +344,7 @@ def search(problem: GridProblem, target: float) -> tuple[np.ndarray, np.ndarray]
 
     def run(steps: np.ndarray, pose: tuple[np.ndarray, ...], active: np.ndarray) -> bool:
         """Decode the ``active`` bones into ``pose`` (rot, tr, sc, obj) and check them."""
-        decoded = np.array([step_from_code(step_code(float(x))) for x in steps])
+        decoded = step_from_code(step_codes(steps))
         if not _fast_pose(decoded, tbone, tsub, *pose, problem.rotations, clip.translations, clip.scales, raw_obj,
                           parents, problem.closed_loop, active):  # fmt: skip
             return False
@@ -383,7 +383,7 @@ def search(problem: GridProblem, target: float) -> tuple[np.ndarray, np.ndarray]
             else:
                 for a, v in zip(pose, saved, strict=True):
                     a[:, subtree] = v
-    return _try_sparse(problem, steps, target, [track_bits(e) for e in decode_with_steps(problem, steps)[0]])
+    return _try_sparse(problem, steps, target)
 
 
 def _sparse_cost(problem: GridProblem, enc: EncodedTrack) -> int:
@@ -396,14 +396,13 @@ def _sparse_cost(problem: GridProblem, enc: EncodedTrack) -> int:
     return header + sparse_bits(enc) + problem.jump_count * snapshot
 
 
-def _try_sparse(
-    problem: GridProblem, steps: np.ndarray, target: float, grid_bits: list[int]
-) -> tuple[np.ndarray, np.ndarray]:
+def _try_sparse(problem: GridProblem, steps: np.ndarray, target: float) -> tuple[np.ndarray, np.ndarray]:
     """Turn the tracks whose Hermite keys cost less than every sample SPARSE, with their steps made finer (by one
     factor, bisected) until the clip verifies again; keep that only if the whole clip is smaller."""
     none = np.zeros(len(steps), dtype=bool)
     if problem.clip.num_samples < 2 * SEGMENT:
         return steps, none
+    grid_bits = [track_bits(e) for e in decode_with_steps(problem, steps)[0]]
     every = np.ones(len(steps), dtype=bool)
     flags = np.array([_sparse_cost(problem, e) < g for e, g in zip(decode_with_steps(problem, steps, every)[0],
                                                                       grid_bits, strict=True)])  # fmt: skip

@@ -16,13 +16,19 @@ from loligo.errors import CompressionError
 _SQRT2 = np.sqrt(2.0)
 
 
+def step_codes(steps: np.ndarray) -> np.ndarray:
+    """The 16-bit codes of the largest codable steps not above ``steps`` (a finer step never loses accuracy)."""
+    steps = np.asarray(steps, dtype=np.float64)
+    top = (1 << STEP_CODE_BITS) - 1
+    codes = np.clip(np.ceil(-np.log2(steps) * STEP_CODE_SCALE), 0, top).astype(np.int64)
+    for _ in range(2):  # log2 rounding is off by at most one code
+        codes = np.where((codes < top) & (step_from_code(codes) > steps), codes + 1, codes)
+    return codes
+
+
 def step_code(step: float) -> int:
-    """The 16-bit code of the largest codable step not above ``step`` (a finer step never loses accuracy)."""
-    code = int(np.ceil(-np.log2(step) * STEP_CODE_SCALE))
-    code = min(max(code, 0), (1 << STEP_CODE_BITS) - 1)
-    while code < (1 << STEP_CODE_BITS) - 1 and step_from_code(code) > step:
-        code += 1
-    return code
+    """:func:`step_codes` of one step."""
+    return int(step_codes(np.array([step]))[0])
 
 
 def grid_indices(values: np.ndarray, step: float) -> np.ndarray:
