@@ -36,7 +36,7 @@ from loligo.anim.runtime.layout import GRID, MAX_RANGE_BITS, SEGMENT, SPARSE
 from loligo.math.quat import make_continuous, quat_conj, quat_mul, quat_normalize
 
 DROP_W_MIN = 0.5  # w of the relative rotation above this everywhere (within 120 degrees): store x, y, z only
-LOOSEN_FACTORS = (1.5, 1.2, 1.08) * 2  # a second round still finds room (0.6 % on seven clips)
+LOOSEN_FACTORS = (1.5, 1.2, 1.08, 1.04) * 2  # a second round still finds room
 BISECTION_STEPS = 14
 # SPARSE tracks: how far (in grid steps) the curve between keys may stray from the target, and the range of
 # the factor that makes their steps finer to pay for it.

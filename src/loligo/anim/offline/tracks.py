@@ -13,7 +13,7 @@ from loligo.anim.runtime.formats import grid_values, smallest_three_decode, step
 from loligo.math.quat import make_continuous, quat_normalize
 
 # A sub-track counts as constant when no sample moves a shell vertex more than this share of the error bound.
-CONSTANT_SHARE = 0.01
+CONSTANT_SHARE = 0.05  # measured best of 0.01-0.2 on the shared clips
 MAX_CONSTANT_BITS = 30
 
 
