@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import BVH_UNITS as UNITS
 from conftest import DATA, REFERENCE
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -21,16 +22,6 @@ from loligo.math.quat import quat_normalize
 
 BVH = DATA / "bvh"
 # Metres per file unit, as measured in ../shared/data/README.md.
-UNITS = {
-    "01_01": 0.056444,
-    "12_01": 0.056444,
-    "bvhpython_test_mocapbank": 0.01,
-    "ofxbvh_vicon_daito": 0.01,
-    "pybvh_bvh_test1": 0.056444,
-    "pybvh_bvh_test2": 0.01,
-    "pybvh_bvh_test3_fingers": 0.1,
-    "pymo_AV_8Walk_Meredith_HVHA_Rep1": 0.0254,
-}
 FILES = sorted(BVH.glob("*.bvh"))
 ROUND_TRIP_TOL = 1e-6  # metres: the 1e-4 cm
 SHELL = 0.03
