@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -10,6 +11,7 @@ from loligo.anim.offline.bitpack import BitWriter
 from loligo.anim.offline.quantize import bitsquid_vector_encode, smallest_three_encode, step_codes
 from loligo.anim.runtime.bits import HeaderReader, padded, read_bits
 from loligo.anim.runtime.formats import bitsquid_vector_decode, smallest_three_decode, step_from_code
+from loligo.errors import CompressionError
 from loligo.math.quat import quat_angle, quat_normalize
 
 
@@ -57,3 +59,11 @@ def test_the_bitsquid_vector_format_has_its_0_3_mm_resolution():
     v = np.random.default_rng(4).uniform(-10, 10, size=(1000, 3))
     back = bitsquid_vector_decode(bitsquid_vector_encode(v, "test"))
     assert np.abs(back - v).max() <= 20.0 / 65535 / 2 + 1e-12
+
+
+def test_a_value_too_big_for_its_field_is_a_compression_error():
+    w = BitWriter()
+    with pytest.raises(CompressionError):
+        w.add(1 << 16, 16)
+    with pytest.raises(CompressionError):
+        w.add(np.array([3, -1]), 8)

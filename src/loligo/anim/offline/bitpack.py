@@ -6,6 +6,7 @@ import numpy as np
 from numba import njit
 
 from loligo.anim.runtime.bits import MAX_FIELD_BITS
+from loligo.errors import CompressionError
 
 
 @njit(nogil=True, cache=True)
@@ -56,7 +57,7 @@ class BitWriter:
         if isinstance(values, int | np.integer) and isinstance(widths, int | np.integer):
             v, w = int(values), int(widths)
             if w > MAX_FIELD_BITS or v < 0 or v >> w:
-                raise ValueError(f"bit field {v} does not fit {w} bits")
+                raise CompressionError(f"a value of {v} does not fit its {w}-bit field of the .lanim format")
             self._scalars.append((v, w))
             self.nbits += w
             return
@@ -64,7 +65,7 @@ class BitWriter:
             np.asarray(values, dtype=np.int64).ravel(), np.asarray(widths, dtype=np.int64).ravel()
         )
         if np.any(w > MAX_FIELD_BITS) or np.any((v >> np.minimum(w, 63)) != 0) or np.any(v < 0):
-            raise ValueError("a bit field does not fit its width")
+            raise CompressionError("a value does not fit its bit field of the .lanim format")
         self._flush()
         self._values.append(v)
         self._widths.append(w)
