@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 import os
@@ -53,6 +52,13 @@ class CompressedClip:
 
     def serialize(self, ar: Archive) -> None:
         """Write or read every field (the layout of ``.lanim``), then check what was read."""
+        self._serialize_clip(ar)
+        # Names and the bind pose last: the runtime never reads them, and sizes are counted without them.
+        self._serialize_names(ar)
+        if ar.reading:
+            self._check(ar.source or "<bytes>")
+
+    def _serialize_clip(self, ar: Archive) -> None:
         self.profile = ar.str(self.profile)
         self.sample_rate = ar.f64(self.sample_rate)
         self.num_samples = ar.u32(self.num_samples)
@@ -63,15 +69,14 @@ class CompressedClip:
         self.stream_bits = ar.u64(self.stream_bits)
         self.stream = ar.bytes(self.stream)
         self.jumps = ar.bytes(self.jumps)
-        # Names and the bind pose last: the runtime never reads them, and sizes are counted without them.
+
+    def _serialize_names(self, ar: Archive) -> None:
         self.bone_names = ar.list(self.bone_names, Archive.str)
         self.bind_rotations = ar.array(self.bind_rotations, dtype=np.float32, ndim=2)
         self.bind_translations = ar.array(self.bind_translations, dtype=np.float32, ndim=2)
         self.bind_scales = ar.array(self.bind_scales, dtype=np.float32, ndim=2)
         self.name = ar.str(self.name)
         self.source = ar.str(self.source)
-        if ar.reading:
-            self._check(ar.source or "<bytes>")
 
     def _check(self, source: str) -> None:
         def bad(msg: str) -> FormatError:
@@ -118,16 +123,14 @@ class CompressedClip:
         return load(path, cls, MAGIC, VERSION, copy_arrays=True)
 
     def sizes(self) -> dict[str, int]:
-        """Bytes of the file by part: ``total``, ``names`` (bone names, bind pose, name and source: what the
-        runtime never reads), ``compressed`` (``total - names``, what ACL counts), ``header`` (track table
-        and metadata), ``stream``, ``jump_frames``."""
-        total = len(self.to_bytes())
-        bare = dataclasses.replace(
-            self, bone_names=[], bind_rotations=np.zeros((0, 4), np.float32),
-            bind_translations=np.zeros((0, 3), np.float32), bind_scales=np.zeros((0, 3), np.float32), name="",
-            source="",
-        )  # fmt: skip
-        compressed = len(dumps(bare, MAGIC, VERSION)) if total else 0
+        """Bytes of the file by part: ``total``, ``names`` (the last section: bone names, bind pose, name and
+        source, what the runtime never reads), ``compressed`` (everything before it, what ACL counts),
+        ``header`` (track table and metadata), ``stream``, ``jump_frames``."""
+        ar = Archive.writer(MAGIC, VERSION)
+        self._serialize_clip(ar)
+        compressed = ar.offset
+        self._serialize_names(ar)
+        total = ar.offset
         return {
             "total": total,
             "names": total - compressed,

@@ -49,15 +49,18 @@ def _read_range(stream, nbits, pos, j, n_fields, len_bits, range_bits, qmin, seg
 def decode_blocks(
     stream, nbits, pos, first_block, end_block, encoding, n_keys, key_offset, n_fields, time_bits, field_bits,
     len_bits, range_bits, qmin, num_samples, next_key, seg_bits, seg_base, cur_seg, mask_left, key_time,
-    key_fields, bits_used,
+    key_fields, bits_used, window=0,
 ):  # fmt: skip
     """Read blocks ``first_block .. end_block-1`` starting at bit ``pos``; returns ``(pos, error code)``.
 
     Keys land in ``key_time (K,)`` (samples) and ``key_fields (K, 4)`` (quantized fields) at
     ``key_offset[j] + k``; ``next_key``, ``seg_bits``, ``seg_base`` and (SPARSE) ``cur_seg``, ``mask_left``
     carry each track's place between calls; ``bits_used (T, 2)`` accumulates record and key bits per track.
+    ``window`` (a power of two, 0 for none) keeps only each track's last ``window`` keys, key ``k`` at
+    ``key_offset[j] + k % window``: the active window of a playback cursor (4 is enough for any segment).
     """
     n_seg = (num_samples + SEGMENT - 1) // SEGMENT
+    slot = window - 1 if window else -1  # k & slot: the key's place in the track's rows
     for f in range(first_block, end_block):
         for j in range(encoding.shape[0]):
             off = key_offset[j]
@@ -65,7 +68,7 @@ def decode_blocks(
             while next_key[j] < n_keys[j]:
                 k = next_key[j]
                 # A GRID track's key times are its indices; the others' come from the key read two before.
-                if k > 2 and (k - 2 if enc == GRID else key_time[off + k - 2]) > f:
+                if k > 2 and (k - 2 if enc == GRID else key_time[off + ((k - 2) & slot)]) > f:
                     break
                 start = pos
                 if enc == GRID:
@@ -107,20 +110,20 @@ def decode_blocks(
                     t = read_bits(stream, pos, time_bits[j])
                     pos += time_bits[j]
                 if enc != GRID:
-                    if (k == 0 and t != 0) or (k > 0 and t <= key_time[off + k - 1]) or t > num_samples - 1:
+                    if (k == 0 and t != 0) or (k > 0 and t <= key_time[off + ((k - 1) & slot)]) or t > num_samples - 1:
                         return pos, ERR_TIME
                     if k == n_keys[j] - 1 and t != num_samples - 1:
                         return pos, ERR_TIME
-                key_time[off + k] = t
+                key_time[off + (k & slot)] = t
                 if enc == BITSQUID:
                     for c in range(n_fields[j]):
-                        key_fields[off + k, c] = read_bits(stream, pos, field_bits[j, c])
+                        key_fields[off + (k & slot), c] = read_bits(stream, pos, field_bits[j, c])
                         pos += field_bits[j, c]
                 else:
                     for c in range(n_fields[j]):
                         if pos + seg_bits[j, c] > nbits:
                             return pos, ERR_TRUNCATED
-                        key_fields[off + k, c] = seg_base[j, c] + read_bits(stream, pos, seg_bits[j, c])
+                        key_fields[off + (k & slot), c] = seg_base[j, c] + read_bits(stream, pos, seg_bits[j, c])
                         pos += seg_bits[j, c]
                 bits_used[j, 1] += pos - start
                 next_key[j] = k + 1
