@@ -23,6 +23,12 @@ UNIT_HELP = (
 )
 
 
+def _wide_console() -> Console:
+    # The tables are wide: when the output is not a terminal (a file, a pipe) do not squeeze them to 80 columns.
+    console = Console()
+    return console if console.is_terminal else Console(width=220)
+
+
 def _output_for(path: Path, out_dir: Path | None) -> Path:
     from loligo.io import FORMATS
 
@@ -164,7 +170,7 @@ def _report(results: list[dict], as_json: bool) -> None:
         table.add_row("TOTAL", "", f"{raw:,}", f"{comp:,}", f"{sum(r['file_bytes'] for r in ok):,}",
                       f"{raw / comp:.2f}", f"{max(r['max_error_cm'] for r in ok):.5f}", "",
                       f"{sum(r['seconds'] for r in ok):.2f}")  # fmt: skip
-    Console().print(table)
+    _wide_console().print(table)
 
 
 @app.command("decompress")
@@ -288,7 +294,7 @@ def bench_compression(
     if as_json:
         typer.echo(json.dumps(result))
         return
-    console = Console()
+    console = _wide_console()
     for prof in profiles:
         table = Table(title=f"profile {prof}: error {result['error_cm']:g} cm, shell {result['shell_cm']:g} cm")
         for col in ("clip", "bones", "samples", "raw", "ours", "with names", "ratio", "max cm", "p99 cm", "s",
