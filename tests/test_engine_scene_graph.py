@@ -98,5 +98,7 @@ def test_bad_hierarchies_and_shapes_are_refused() -> None:
         with pytest.raises(LoligoError, match=r"placements have shape \(2, 3, 4\), expected \(1, 3, 4\)"):
             SceneGraph(np.array([-1, 0]), np.array([0, 2]), eye, jobs)
         graph = SceneGraph(np.array([-1, 0]), np.array([0, 2]), eye[:1], jobs)
-        with pytest.raises(LoligoError, match=r"shape \(3, 4\), expected \(2, 4\)"):
+        with pytest.raises(LoligoError, match=r"float32 \(3, 4\), expected float32 \(2, 4\)"):
             graph.update(np.zeros((3, 4), np.float32), np.zeros((2, 3), np.float32), np.ones((2, 3), np.float32))
+        with pytest.raises(LoligoError, match=r"float64 \(2, 3\), expected float32 \(2, 3\)"):
+            graph.update(np.zeros((2, 4), np.float32), np.zeros((2, 3)), np.ones((2, 3), np.float32))

@@ -15,7 +15,7 @@ from loligo.errors import LoligoError
 from loligo.jobs import JobSystem
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True, cache=True, fastmath=True)
 def scene_graph_kernel(
     parents: np.ndarray,
     unit_offsets: np.ndarray,
@@ -30,30 +30,33 @@ def scene_graph_kernel(
     """World matrices ``world (bones, 3, 4)`` of the bones of units ``start .. stop``.
 
     ``parents (bones,)`` global rows (-1: root of its unit), ``unit_offsets (units + 1,)``, ``placements
-    (units, 3, 4)``; local ``rotations (bones, 4)`` x, y, z, w (normalised here), ``translations`` and
-    ``scales (bones, 3)``. Works in float64, stores float32.
+    (units, 3, 4)``; local ``rotations (bones, 4)`` unit quaternions x, y, z, w, ``translations`` and
+    ``scales (bones, 3)``, all float32. Float32 arithmetic throughout: twice as fast as float64 here, and
+    within a few float32 steps of forward kinematics in float64 (tests).
     """
+    one, two = np.float32(1.0), np.float32(2.0)  # float64 literals would promote every product
     for u in range(start, stop):
         for b in range(unit_offsets[u], unit_offsets[u + 1]):
             x, y, z, w = rotations[b, 0], rotations[b, 1], rotations[b, 2], rotations[b, 3]
-            inv = 1.0 / np.sqrt(x * x + y * y + z * z + w * w)
-            x, y, z, w = x * inv, y * inv, z * inv, w * inv
             sx, sy, sz = scales[b, 0], scales[b, 1], scales[b, 2]
             # Local [R S | t], column j of R scaled by s_j.
-            l00 = (1.0 - 2.0 * (y * y + z * z)) * sx
-            l01 = 2.0 * (x * y - w * z) * sy
-            l02 = 2.0 * (x * z + w * y) * sz
-            l10 = 2.0 * (x * y + w * z) * sx
-            l11 = (1.0 - 2.0 * (x * x + z * z)) * sy
-            l12 = 2.0 * (y * z - w * x) * sz
-            l20 = 2.0 * (x * z - w * y) * sx
-            l21 = 2.0 * (y * z + w * x) * sy
-            l22 = (1.0 - 2.0 * (x * x + y * y)) * sz
+            l00 = (one - two * (y * y + z * z)) * sx
+            l01 = two * (x * y - w * z) * sy
+            l02 = two * (x * z + w * y) * sz
+            l10 = two * (x * y + w * z) * sx
+            l11 = (one - two * (x * x + z * z)) * sy
+            l12 = two * (y * z - w * x) * sz
+            l20 = two * (x * z - w * y) * sx
+            l21 = two * (y * z + w * x) * sy
+            l22 = (one - two * (x * x + y * y)) * sz
             tx, ty, tz = translations[b, 0], translations[b, 1], translations[b, 2]
             p = parents[b]
-            a = placements[u] if p < 0 else world[p]
+            # Scalar reads: a row view per bone costs more than the arithmetic.
             for r in range(3):
-                a0, a1, a2, a3 = np.float64(a[r, 0]), np.float64(a[r, 1]), np.float64(a[r, 2]), np.float64(a[r, 3])
+                if p < 0:
+                    a0, a1, a2, a3 = placements[u, r, 0], placements[u, r, 1], placements[u, r, 2], placements[u, r, 3]
+                else:
+                    a0, a1, a2, a3 = world[p, r, 0], world[p, r, 1], world[p, r, 2], world[p, r, 3]
                 world[b, r, 0] = a0 * l00 + a1 * l10 + a2 * l20
                 world[b, r, 1] = a0 * l01 + a1 * l11 + a2 * l21
                 world[b, r, 2] = a0 * l02 + a1 * l12 + a2 * l22
@@ -126,12 +129,12 @@ class SceneGraph:
             )
 
     def update(self, rotations: np.ndarray, translations: np.ndarray, scales: np.ndarray) -> None:
-        """Compute :attr:`world` from local poses ``(bones, 4)``, ``(bones, 3)``, ``(bones, 3)`` in
+        """Compute :attr:`world` from float32 local poses ``(bones, 4)``, ``(bones, 3)``, ``(bones, 3)`` in
         ``kernel_jobs`` ``scene_graph_kernel`` jobs over unit ranges."""
         bones = len(self.parents)
         for arr, width in ((rotations, 4), (translations, 3), (scales, 3)):
-            if arr.shape != (bones, width):
-                raise LoligoError(f"local pose array has shape {arr.shape}, expected ({bones}, {width})")
+            if arr.shape != (bones, width) or arr.dtype != np.float32:
+                raise LoligoError(f"local pose array is {arr.dtype} {arr.shape}, expected float32 ({bones}, {width})")
 
         def run(start: int, stop: int) -> None:
             with profiler.scope("scene_graph_kernel"):
