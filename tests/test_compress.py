@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import DATA
+from conftest import BVH_UNITS, DATA
 
 from loligo.anim.clip import Clip
 from loligo.anim.error import measure_error
@@ -14,7 +14,6 @@ from loligo.anim.offline.compress import compress
 from loligo.anim.runtime.compressed_clip import CompressedClip
 from loligo.anim.runtime.layout import SPARSE
 from loligo.anim.skeleton import Skeleton
-from loligo.bench.compression_bench import SHARED_BVH_UNITS as BVH_UNITS
 from loligo.bench.compression_bench import shared_clip as bench_clip
 from loligo.errors import CompressionError
 

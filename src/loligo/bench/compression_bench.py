@@ -18,23 +18,16 @@ from loligo.anim.clip import Clip
 from loligo.anim.error import measure_error
 from loligo.anim.offline import compress
 from loligo.anim.skeleton import Skeleton
+from loligo.bench.shared import BVH_UNITS, shared_dir
 from loligo.io import load_clip
 
-SHARED = Path(__file__).resolve().parents[3].parent / "shared"
-
-# Metres per file unit of the shared BVH files (``../shared/data/README.md``); ACL converted them the same way.
-SHARED_BVH_UNITS = {
-    "01_01": 0.056444, "12_01": 0.056444, "ofxbvh_vicon_daito": 0.01, "bvhpython_test_mocapbank": 0.01,
-    "pybvh_bvh_test2": 0.01, "pymo_AV_8Walk_Meredith_HVHA_Rep1": 0.0254, "pybvh_bvh_test1": 0.056444,
-    "pybvh_bvh_test3_fingers": 0.1,
-}  # fmt: skip
 SETS = {"acl": "acl-2.1.0-shared-clips.csv", "bvh": "acl-2.1.0-shared-bvh.csv"}
 
 
 def shared_clip(data: Path, group: str, name: str) -> Clip:
     """A shared clip in metres: ``group`` ``"acl"`` (centimetres) or ``"bvh"`` (units above)."""
     if group == "bvh":
-        return load_clip(data / "bvh" / f"{name}.bvh", unit=SHARED_BVH_UNITS[name])
+        return load_clip(data / "bvh" / f"{name}.bvh", unit=BVH_UNITS[name])
     return load_clip(data / "acl" / f"{name}.acl.sjson", unit=0.01)
 
 
@@ -57,10 +50,15 @@ def _warm_up() -> None:
 
 
 def run(
-    data: Path = SHARED / "data", reference: Path = SHARED / "reference", profiles: tuple[str, ...] = ("default", "bitsquid"),
+    data: Path | None = None, reference: Path | None = None, profiles: tuple[str, ...] = ("default", "bitsquid"),
     error: float = 1e-4, shell: float = 0.03, on_step: Callable[[str], None] | None = None,
 ) -> dict:  # fmt: skip
-    """Compress every clip ACL was measured on with each profile; rows and per-set totals (ours and ACL's)."""
+    """Compress every clip ACL was measured on with each profile; rows and per-set totals (ours and ACL's).
+
+    ``data`` and ``reference`` default to the shared folder's (:func:`loligo.bench.shared.shared_dir`).
+    """
+    data = data or shared_dir() / "data"
+    reference = reference or shared_dir() / "reference"
     _warm_up()
     rows = []
     for group, csv_name in SETS.items():
@@ -103,6 +101,7 @@ def run(
     return {"error_cm": error * 100, "shell_cm": shell * 100, "rows": rows, "totals": totals}
 
 
-def count_clips(reference: Path = SHARED / "reference") -> int:
+def count_clips(reference: Path | None = None) -> int:
     """How many clips :func:`run` compresses per profile."""
+    reference = reference or shared_dir() / "reference"
     return sum(len(read_reference(reference / n)) for n in SETS.values())
