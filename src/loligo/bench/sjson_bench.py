@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from loligo import sjson
+from loligo.bench.shared import shared_dir
 
 #: The clips the issue names: the largest ACL clip (1.9 MB) and the second largest.
 DEFAULT_FILES = ("104_30.acl.sjson", "49_15.acl.sjson")
@@ -23,9 +24,9 @@ TARGET_MB_PER_S = 20.0
 TARGET_SPEEDUP = 5.0
 
 
-def default_paths(project_root: Path) -> list[Path]:
+def default_paths() -> list[Path]:
     """The default clips in the shared data folder beside the project (``../shared/data/acl``)."""
-    return [project_root.resolve().parent / "shared" / "data" / "acl" / name for name in DEFAULT_FILES]
+    return [shared_dir() / "data" / "acl" / name for name in DEFAULT_FILES]
 
 
 def _peer() -> Any:

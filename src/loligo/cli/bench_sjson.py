@@ -26,7 +26,7 @@ def bench_sjson(
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of the table."),
 ) -> None:
     """Time loligo.sjson.loads, json.loads (on the same data as JSON) and the PyPI sjson.loads on each file."""
-    paths = files or sjson_bench.default_paths(Path.cwd())
+    paths = files or sjson_bench.default_paths()
     for path in paths:
         if not path.is_file():
             raise typer.BadParameter(f"no such file: {path}", param_hint="FILES")
