@@ -34,6 +34,7 @@ def _register() -> None:
         bench_sjson,
         clips,
         compress,
+        demo,
         profile,
     )
 

@@ -1,1 +1,7 @@
-"""The engine loop: the animation player, the scene graph and the world that runs them each frame."""
+"""The engine loop: a :class:`World` of units, the :class:`AnimationPlayer` and the :class:`SceneGraph`."""
+
+from loligo.engine.animation_player import AnimationPlayer
+from loligo.engine.scene_graph import SceneGraph
+from loligo.engine.world import FrameTimes, World
+
+__all__ = ["AnimationPlayer", "FrameTimes", "SceneGraph", "World"]
