@@ -64,11 +64,11 @@ def test_table_and_trace_of_a_profiled_run(env: dict[str, str], tmp_path: Path) 
         assert row in done.stdout
     assert f"wrote {trace}" in done.stdout
     events = load_chrome_trace(trace)
-    assert _frame_markers(events) == 6  # the untimed first frame, then the five timed ones
+    assert _frame_markers(events) == 5
     names = [e["name"] for e in events if e["ph"] == "X"]
-    assert names.count("AnimationPlayer::update") == 6 and names.count("SceneGraphManager::update") == 6
+    assert names.count("AnimationPlayer::update") == 5 and names.count("SceneGraphManager::update") == 5
     # 40 characters in jobs of 4 (10 kernel jobs per system and frame)
-    assert names.count("animation_player_kernel") == 60 and names.count("scene_graph_kernel") == 60
+    assert names.count("animation_player_kernel") == 50 and names.count("scene_graph_kernel") == 50
 
 
 def test_ctrl_c_ends_an_endless_run_with_its_table(env: dict[str, str], tmp_path: Path) -> None:
@@ -86,7 +86,7 @@ def test_ctrl_c_ends_an_endless_run_with_its_table(env: dict[str, str], tmp_path
     assert proc.returncode == 0, err
     result = json.loads(out.splitlines()[0])
     assert result["characters"] == 20 and result["frames"] >= 1
-    assert _frame_markers(load_chrome_trace(trace)) == result["frames"] + 1
+    assert _frame_markers(load_chrome_trace(trace)) == result["frames"]
 
 
 def test_bad_options_are_one_line_and_exit_code_2(env: dict[str, str], tmp_path: Path) -> None:

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from loligo import profiler
 from loligo.anim.runtime import CompressedClip
 from loligo.engine.world import FrameTimes, World
 
@@ -79,16 +80,16 @@ def run_crowd(
     fps: float | None = None,
     stop: threading.Event | None = None,
     on_frame: Callable[[FrameTimes], None] | None = None,
+    recorder: profiler.Recorder = profiler.recorder,
 ) -> CrowdRun:
     """Build a crowd of ``characters`` on ``clips`` and run ``frames`` frames of ``dt`` seconds (None: until
     ``stop`` is set) on ``threads`` threads (None: one per core).
 
-    ``fps`` caps the frame rate (None: as fast as possible); ``on_frame`` is called after each frame. One
-    untimed frame of zero seconds runs first.
+    ``fps`` caps the frame rate (None: as fast as possible); ``on_frame`` is called after each frame;
+    ``recorder`` is the profiler the world reports to.
     """
-    with World(clips, threads) as world:
+    with World(clips, threads, recorder=recorder) as world:
         populate(world, characters, seed)
-        world.frame(0.0)  # untimed: loads the compiled kernels and builds the scene graph
         times: list[FrameTimes] = []
         while (frames is None or len(times) < frames) and not (stop and stop.is_set()):
             began = time.perf_counter()

@@ -13,6 +13,7 @@ from numba import njit
 from loligo import profiler
 from loligo.errors import LoligoError
 from loligo.jobs import JobSystem
+from loligo.jobs.scheduler import Scope
 
 
 @njit(nogil=True, cache=True, fastmath=True)
@@ -87,6 +88,7 @@ class SceneGraph:
     ``parents (bones,)`` int32 global rows, parents first within each unit, -1 for a unit's roots;
     ``unit_offsets (units + 1,)`` int64 bone rows of each unit; ``placements (units, 3, 4)`` each unit's
     transform in the world. ``world (bones, 3, 4)`` float32 holds the result of the last :meth:`update`.
+    Each of the ``kernel_jobs`` jobs of an update runs inside ``scope("scene_graph_kernel")`` (a profiler's scope).
     """
 
     def __init__(
@@ -96,12 +98,14 @@ class SceneGraph:
         placements: np.ndarray,
         jobs: JobSystem,
         kernel_jobs: int = 10,
+        scope: Scope = profiler.scope,
     ) -> None:
         self.parents = np.ascontiguousarray(parents, dtype=np.int32)
         self.unit_offsets = np.ascontiguousarray(unit_offsets, dtype=np.int64)
         self.placements = np.ascontiguousarray(placements, dtype=np.float32)
         self.jobs = jobs
         self.kernel_jobs = kernel_jobs
+        self.scope = scope
         self.validate()
         self.world = np.zeros((len(self.parents), 3, 4), dtype=np.float32)
 
@@ -137,7 +141,7 @@ class SceneGraph:
                 raise LoligoError(f"local pose array is {arr.dtype} {arr.shape}, expected float32 ({bones}, {width})")
 
         def run(start: int, stop: int) -> None:
-            with profiler.scope("scene_graph_kernel"):
+            with self.scope("scene_graph_kernel"):
                 scene_graph_kernel(
                     self.parents, self.unit_offsets, self.placements, rotations, translations, scales,
                     self.world, start, stop,

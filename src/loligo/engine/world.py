@@ -32,12 +32,20 @@ class FrameTimes:
 class World:
     """Owns the job system (``threads`` threads counting the caller; None: one per core), the units, the
     :class:`AnimationPlayer` and the :class:`SceneGraph`. ``kernel_jobs`` is the number of jobs each system
-    fans out per frame. Use as a context manager, or call :meth:`close`."""
+    fans out per frame. Scopes, counters and frame ends go to ``recorder`` (the process-wide profiler by default).
+    Use as a context manager, or call :meth:`close`."""
 
-    def __init__(self, clips: list[CompressedClip], threads: int | None = None, kernel_jobs: int = 10) -> None:
+    def __init__(
+        self,
+        clips: list[CompressedClip],
+        threads: int | None = None,
+        kernel_jobs: int = 10,
+        recorder: profiler.Recorder = profiler.recorder,
+    ) -> None:
         self.jobs = JobSystem(threads)
         self.kernel_jobs = kernel_jobs
-        self.player = AnimationPlayer(clips, self.jobs, kernel_jobs)
+        self.recorder = recorder
+        self.player = AnimationPlayer(clips, self.jobs, kernel_jobs, recorder.scope)
         self._positions: list[np.ndarray] = []
         self._headings: list[float] = []
         self._graph: SceneGraph | None = None
@@ -88,8 +96,9 @@ class World:
             positions = np.array(self._positions).reshape(-1, 3)
             placements = placement_matrices(positions, np.array(self._headings))
             self._graph = SceneGraph(
-                self.player.parents, self.player.bone_offsets, placements, self.jobs, self.kernel_jobs
-            )
+                self.player.parents, self.player.bone_offsets, placements, self.jobs, self.kernel_jobs,
+                self.recorder.scope,
+            )  # fmt: skip
         return self._graph
 
     def unit_world(self, unit: int) -> np.ndarray:
@@ -98,16 +107,16 @@ class World:
         return self.scene_graph.world[offsets[unit] : offsets[unit + 1]]
 
     def frame(self, dt: float) -> FrameTimes:
-        """Advance by ``dt`` seconds: the animation player, then the scene graph; then ``profiler.frame_end()``."""
+        """Advance by ``dt`` seconds: the animation player, then the scene graph; then the recorder's ``frame_end()``."""
         graph = self.scene_graph
         player = self.player
         t0 = perf_counter()
-        with profiler.scope(SYSTEMS[0]):
+        with self.recorder.scope(SYSTEMS[0]):
             player.update(dt)
         t1 = perf_counter()
-        with profiler.scope(SYSTEMS[1]):
+        with self.recorder.scope(SYSTEMS[1]):
             graph.update(player.rotations, player.translations, player.scales)
         t2 = perf_counter()
-        profiler.counter("bones", len(graph.parents))
-        profiler.frame_end()
+        self.recorder.counter("bones", len(graph.parents))
+        self.recorder.frame_end()
         return FrameTimes(t1 - t0, t2 - t1, perf_counter() - t0)
