@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import os
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from loligo import profiler
+from loligo.data import compiled_clips
+from loligo.engine.crowd import run_crowd
 from loligo.profiler import NULL_SCOPE, Recorder, current_core
-from loligo.profiler.workload import run_workload
 
 
 def _allowed_cores() -> set[int]:
@@ -158,26 +160,27 @@ def test_no_scope_is_lost_or_doubled_when_frames_end_while_threads_record() -> N
     assert len(frames) > 1
 
 
-def test_workload_fans_kernels_out_to_workers_inside_their_parent_scope() -> None:
+def test_the_crowd_fans_kernels_out_to_threads_inside_their_parent_scope(tmp_path: Path) -> None:
     rec = Recorder()
     rec.enable()
     frames = []
     rec.add_sink(frames.append)
-    assert run_workload(3, workers=2, characters=50, recorder=rec) == 3
+    run = run_crowd(compiled_clips(tmp_path), characters=50, frames=3, threads=2, recorder=rec)
     assert len(frames) == 3
     for frame in frames:
         scopes = _scopes_by_name(frame)
         (player,) = [s for _, s in scopes["AnimationPlayer::update"]]
         (scene,) = [s for _, s in scopes["SceneGraphManager::update"]]
         kernels = scopes["animation_player_kernel"]
-        assert len(kernels) == 10 and len(scopes["scene_graph_kernel"]) == 5
-        assert {thread for thread, _ in kernels} <= {"worker_0", "worker_1"}
+        assert len(kernels) == 10 and len(scopes["scene_graph_kernel"]) == 10
+        # The calling thread runs kernel jobs too while it waits for them.
+        assert {thread for thread, _ in kernels} <= {threading.current_thread().name, "loligo-worker-0"}
         for _, (_, start, end, core) in kernels:
             assert player[1] <= start <= end <= player[2]
             assert core in _allowed_cores()
         for _, (_, start, end, _) in scopes["scene_graph_kernel"]:
             assert scene[1] <= start <= end <= scene[2]
-        assert [c[2] for t in frame.threads for c in t.counters] == [50 * 90]
+        assert [c[2] for t in frame.threads for c in t.counters] == [run.bones]
 
 
 def test_module_level_functions_drive_the_process_recorder() -> None:

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
+import threading
 from collections import defaultdict
 from pathlib import Path
 
@@ -12,20 +14,35 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from loligo.data import compiled_clips
+from loligo.engine.crowd import run_crowd
 from loligo.errors import FormatError, LoligoError
 from loligo.profiler import Recorder
 from loligo.profiler.chrome_trace import chrome_trace, load_chrome_trace, write_chrome_trace
-from loligo.profiler.workload import run_workload
 
 
 @pytest.fixture(scope="module")
-def frames() -> list:
+def cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A cache folder holding the compiled shipped clips."""
+    folder = tmp_path_factory.mktemp("cache")
+    compiled_clips(folder)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def crowd(cache: Path) -> tuple[list, int]:
+    """The frames of a real crowd run on 2 threads, and its bone count."""
     rec = Recorder()
     out: list = []
     rec.add_sink(out.append)
     rec.enable()
-    run_workload(4, workers=2, characters=40, recorder=rec)
-    return out
+    run = run_crowd(compiled_clips(cache), characters=40, frames=4, threads=2, recorder=rec)
+    return out, run.bones
+
+
+@pytest.fixture(scope="module")
+def frames(crowd: tuple[list, int]) -> list:
+    return crowd[0]
 
 
 def _ns(us: float) -> int:
@@ -49,7 +66,8 @@ def check_nesting(events: list[dict]) -> None:
             open_ends.append(end)
 
 
-def test_trace_has_scopes_thread_names_and_cores_that_perfetto_reads(frames: list, tmp_path: Path) -> None:
+def test_trace_has_scopes_thread_names_and_cores_that_perfetto_reads(crowd: tuple[list, int], tmp_path: Path) -> None:
+    frames = crowd[0]
     path = tmp_path / "trace.json"
     write_chrome_trace(path, frames)
     trace = json.loads(path.read_text())
@@ -61,19 +79,20 @@ def test_trace_has_scopes_thread_names_and_cores_that_perfetto_reads(frames: lis
         assert isinstance(e["ts"], float | int) and isinstance(e["args"]["core"], int)
     names = {e["tid"]: e["args"]["name"] for e in events if e["ph"] == "M" and e["name"] == "thread_name"}
     assert {e["tid"] for e in scopes} <= set(names)
-    assert {"worker_0", "worker_1"} & set(names.values())
+    assert "loligo-worker-0" in set(names.values())
     kernels = [e for e in scopes if e["name"] == "animation_player_kernel"]
-    assert len(kernels) == 10 * len(frames) and all(names[e["tid"]].startswith("worker_") for e in kernels)
+    caller = threading.current_thread().name  # it runs kernel jobs too while it waits for them
+    assert len(kernels) == 10 * len(frames) and {names[e["tid"]] for e in kernels} <= {caller, "loligo-worker-0"}
     check_nesting(events)
     markers = [e for e in events if e["ph"] == "i"]
     assert [m["args"]["index"] for m in markers] == list(range(len(frames))) and all(m["s"] == "g" for m in markers)
     counters = [e for e in events if e["ph"] == "C"]
-    assert [c["args"]["value"] for c in counters] == [40 * 90] * len(frames)
+    assert [c["args"]["value"] for c in counters] == [crowd[1]] * len(frames)
     # Times are microseconds from the first frame, exact to the nanosecond.
     first = frames[0]
-    (main,) = [t for t in first.threads if any(s[0] == "Application::update" for s in t.scopes)]
-    app = next(s for s in main.scopes if s[0] == "Application::update")
-    exported = next(e for e in scopes if e["name"] == "Application::update")
+    (main,) = [t for t in first.threads if any(s[0] == "AnimationPlayer::update" for s in t.scopes)]
+    app = next(s for s in main.scopes if s[0] == "AnimationPlayer::update")
+    exported = next(e for e in scopes if e["name"] == "AnimationPlayer::update")
     assert _ns(exported["ts"]) == app[1] - first.start_ns and _ns(exported["dur"]) == app[2] - app[1]
 
 
@@ -139,22 +158,23 @@ def test_random_edits_give_events_or_format_error(frames: list, tmp_path: Path, 
         assert "\n" not in str(exc)
 
 
-def _loligo(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "loligo", *args], capture_output=True, text=True, timeout=timeout)
-
-
-def test_cli_demo_workload_writes_a_trace_and_view_rejects_a_bad_one(tmp_path: Path) -> None:
-    out = tmp_path / "demo.json"
-    done = _loligo(
-        "profile", "demo-workload", "--frames", "5", "--fps", "0", "--characters", "20", "--profile", str(out)
+def _loligo(*args: str, timeout: float = 120, cache: Path | None = None) -> subprocess.CompletedProcess:
+    env = {**os.environ, "LOLIGO_CACHE_DIR": str(cache)} if cache else None
+    return subprocess.run(
+        [sys.executable, "-m", "loligo", *args], capture_output=True, text=True, timeout=timeout, env=env
     )
+
+
+def test_cli_demo_writes_a_trace_and_view_rejects_a_bad_one(cache: Path, tmp_path: Path) -> None:
+    out = tmp_path / "demo.json"
+    done = _loligo("demo", "--frames", "5", "--characters", "20", "--profile", str(out), cache=cache)
     assert done.returncode == 0, done.stderr
     events = load_chrome_trace(out)
     assert sum(e["name"] == "animation_player_kernel" for e in events) == 50
     check_nesting(events)
 
     nowhere = tmp_path / "missing" / "out.json"
-    refused = _loligo("profile", "demo-workload", "--frames", "1", "--profile", str(nowhere))
+    refused = _loligo("demo", "--frames", "1", "--profile", str(nowhere), cache=cache)
     assert refused.returncode == 2
     assert refused.stderr.strip() == f"error: {nowhere}: cannot write: the folder does not exist"
     with pytest.raises(LoligoError, match=r"missing/out.json: cannot write: No such file or directory"):

@@ -7,11 +7,14 @@ import socket
 import struct
 import threading
 import time
+from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from loligo.data import compiled_clips
+from loligo.engine.crowd import run_crowd
 from loligo.errors import FormatError, LoligoError
 from loligo.profiler import Frame, Recorder, ThreadTrack
 from loligo.profiler.stream import (
@@ -22,7 +25,6 @@ from loligo.profiler.stream import (
     frame_record,
     read_stream,
 )
-from loligo.profiler.workload import run_workload
 
 _ints = st.integers(min_value=0, max_value=2**62)
 _names = st.text(max_size=20)
@@ -138,7 +140,8 @@ def _collect(port: int, out: list, stop_after: int | None = None) -> threading.T
     return thread
 
 
-def test_every_viewer_gets_the_workload_frames_in_order() -> None:
+def test_every_viewer_gets_the_crowd_frames_in_order(tmp_path: Path) -> None:
+    clips = compiled_clips(tmp_path)
     rec = Recorder()
     with ProfileServer() as server:
         assert server.port > 0
@@ -147,7 +150,7 @@ def test_every_viewer_gets_the_workload_frames_in_order() -> None:
         _wait_for(lambda: server.client_count == 2)
         rec.add_sink(server.publish)
         rec.enable()
-        run_workload(5, characters=20, recorder=rec)
+        run_crowd(clips, characters=20, frames=5, threads=2, recorder=rec)
         for reader in readers:
             reader.join(10)
     for records in (a, b):

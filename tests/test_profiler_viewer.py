@@ -12,12 +12,14 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from loligo.anim.runtime import CompressedClip
 from loligo.cli.main import app
+from loligo.data import compiled_clips
+from loligo.engine.crowd import run_crowd
 from loligo.profiler import Recorder
 from loligo.profiler.chrome_trace import write_chrome_trace
 from loligo.profiler.stream import ProfileServer
 from loligo.profiler.viewer import EventStore, StreamRelay, ViewerServer, file_store
-from loligo.profiler.workload import run_workload
 
 
 def _get(url: str) -> tuple[int, str, bytes]:
@@ -36,12 +38,17 @@ def _wait_for(condition, timeout: float = 15.0) -> None:
         time.sleep(0.02)
 
 
-def test_file_viewer_serves_the_page_and_the_trace_events(tmp_path: Path) -> None:
+@pytest.fixture(scope="module")
+def clips(tmp_path_factory: pytest.TempPathFactory) -> list[CompressedClip]:
+    return compiled_clips(tmp_path_factory.mktemp("cache"))
+
+
+def test_file_viewer_serves_the_page_and_the_trace_events(clips: list[CompressedClip], tmp_path: Path) -> None:
     rec = Recorder()
     frames: list = []
     rec.add_sink(frames.append)
     rec.enable()
-    run_workload(2, characters=10, recorder=rec)
+    run_crowd(clips, characters=10, frames=2, threads=2, recorder=rec)
     trace = tmp_path / "run.json"
     write_chrome_trace(trace, frames)
     with ViewerServer(file_store(str(trace))) as server:
@@ -59,7 +66,7 @@ def test_file_viewer_serves_the_page_and_the_trace_events(tmp_path: Path) -> Non
         assert _get(server.url + "../pyproject.toml")[0] == 404
 
 
-def test_live_relay_follows_the_engine_across_a_restart() -> None:
+def test_live_relay_follows_the_engine_across_a_restart(clips: list[CompressedClip]) -> None:
     store = EventStore("test", live=True)
     rec = Recorder()
     with ProfileServer() as first:
@@ -68,7 +75,7 @@ def test_live_relay_follows_the_engine_across_a_restart() -> None:
         _wait_for(lambda: first.client_count == 1)
         rec.add_sink(first.publish)
         rec.enable()
-        run_workload(3, characters=10, recorder=rec)
+        run_crowd(clips, characters=10, frames=3, threads=2, recorder=rec)
         _wait_for(lambda: store.since(0, None)["next"] == 3)
         reply = store.since(0, None)
         assert reply["status"] == f"connected to 127.0.0.1:{port}"
@@ -82,11 +89,11 @@ def test_live_relay_follows_the_engine_across_a_restart() -> None:
     with ProfileServer(port=port) as second:
         rec.add_sink(second.publish)
         _wait_for(lambda: store.generation == generation + 1)
-        run_workload(1, characters=10, recorder=rec)
+        run_crowd(clips, characters=10, frames=1, threads=2, recorder=rec)
         _wait_for(lambda: len(store.since(0, store.generation)["events"]) > 0)
         reply = store.since(0, generation)
         assert reply["reset"] is True and reply["generation"] == generation + 1
-        assert sum(e["name"] == "Application::update" for e in reply["events"]) == 1
+        assert sum(e["name"] == "AnimationPlayer::update" for e in reply["events"]) == 1
     relay.close()
 
 

@@ -1,4 +1,5 @@
-"""``loligo profile view|demo-workload`` and ``loligo bench profiler``: the thread profiler's commands."""
+"""``loligo profile view`` and ``loligo bench profiler``: the thread profiler's commands (``loligo demo`` runs
+the crowd that it shows)."""
 
 from __future__ import annotations
 
@@ -12,14 +13,13 @@ from rich.console import Console
 from rich.progress import Progress
 from rich.table import Table
 
-from loligo import profiler
 from loligo.bench import profiler_bench
 from loligo.cli.apps import app, bench_app
-from loligo.errors import LoligoError
 from loligo.profiler.viewer import EventStore, StreamRelay, ViewerServer, file_store
-from loligo.profiler.workload import run_workload
 
-profile_app = typer.Typer(help="The thread profiler: view a trace or a live engine, run a demo workload.")
+profile_app = typer.Typer(
+    help="The thread profiler: view a trace or a live engine (e.g. `loligo demo --profile-port 0`)."
+)
 app.add_typer(profile_app, name="profile")
 
 
@@ -62,40 +62,6 @@ def view(
         finally:
             if relay:
                 relay.close()
-
-
-@profile_app.command("demo-workload")
-def demo_workload(
-    frames: int = typer.Option(300, min=0, help="Frames to run (0: until Ctrl-C)."),
-    workers: int = typer.Option(2, min=1, help="Worker threads the kernel jobs run on."),
-    characters: int = typer.Option(200, min=1, help="Fake characters of 90 bones each (sets the work per frame)."),
-    fps: float = typer.Option(60.0, min=0, help="Frame-rate cap (0: as fast as possible)."),
-    profile_port: int | None = typer.Option(
-        None, "--profile-port", min=0, max=65535, help="Stream frames to viewers on 127.0.0.1:PORT (0: a free port)."
-    ),
-    profile: Path | None = typer.Option(None, "--profile", help="Write the run as a Chrome trace JSON file."),
-) -> None:
-    """Run a small multi-threaded frame loop shaped like the engine's (NumPy kernels in nested scopes)."""
-    if profile and not profile.resolve().parent.is_dir():
-        raise LoligoError(f"{profile}: cannot write: the folder does not exist")  # say so before the run, not after
-    with profiler.session(port=profile_port, trace_path=profile) as run:
-        if run.port is not None:
-            print(f"profiler stream on 127.0.0.1:{run.port}", flush=True)
-        with Progress(console=Console(stderr=True), transient=True) as progress:
-            task = progress.add_task("demo workload", total=frames or None)
-
-            def advance(_frame: profiler.Frame) -> None:
-                progress.advance(task)
-
-            profiler.add_sink(advance)
-            try:
-                done = run_workload(frames or None, workers, characters, fps or None)
-            except KeyboardInterrupt:
-                done = None
-            finally:
-                profiler.remove_sink(advance)
-    if profile:
-        typer.echo(f"wrote {profile}" + (f" ({done} frames)" if done is not None else ""))
 
 
 @bench_app.command("profiler")
