@@ -14,16 +14,16 @@ import numpy as np
 from loligo.anim.runtime.compressed_clip import CompressedClip
 from loligo.anim.runtime.cursor import (
     CursorState,
+    Pose,
     advance_range,
     build_tables,
     new_state,
     place,
     raise_for,
-    sample_sorted,
+    sample_times,
     seek_range,
     state_bytes,
 )
-from loligo.anim.runtime.playback import Pose
 
 
 class BatchPlayer:
@@ -65,8 +65,9 @@ class BatchPlayer:
             st = new_state(self._tables, np.array(self._clip, np.int64), self._time, self._speed, self._loop)
             n = int(st.bone_start[-1])
             self._out = (np.zeros((n, 4), np.float32), np.zeros((n, 3), np.float32), np.zeros((n, 3), np.float32))
-            for i in range(len(self._clip)):
-                raise_for(place(self._tables, st, i, st.time[i], *self._out), self.clips[self._clip[i]], i)
+            err, i = place(self._tables, st, 0, len(self._clip), st.time.copy(), self._out)
+            if err:
+                raise_for(err, self.clips[self._clip[i]], i)
             parents = []
             for i, c in enumerate(self._clip):
                 p = self.clips[c].layout.parents
@@ -154,7 +155,7 @@ class BatchPlayer:
         Disjoint ranges may run on different threads at once (the kernel releases the GIL)."""
         st = self._built()
         start, stop = self._range(start, stop)
-        err, i = advance_range(self._tables, st, float(dt), start, stop, *self._out)
+        err, i = advance_range(self._tables, st, float(dt), start, stop, self._out)
         if err:
             raise_for(err, self.clips[self._clip[i]], i)
 
@@ -169,7 +170,7 @@ class BatchPlayer:
         times = np.ascontiguousarray(times, dtype=np.float64)
         if times.shape != (stop - start,):
             raise ValueError(f"times: expected shape ({stop - start},), got {times.shape}")
-        err, i = seek_range(self._tables, st, times, start, stop, *self._out)
+        err, i = seek_range(self._tables, st, times, start, stop, self._out)
         if err:
             raise_for(err, self.clips[self._clip[i]], i)
 
@@ -185,12 +186,9 @@ def sample_many(clip: CompressedClip, times: np.ndarray, dtype: type = np.float3
     b = clip.layout.parents.shape[0]
     m = times.shape[0]
     out = (np.empty((m, b, 4), dtype), np.empty((m, b, 3), dtype), np.empty((m, b, 3), dtype))
-    if m:
+    if m and b:
         tables = build_tables([clip])
-        st = new_state(tables, np.zeros(1, np.int64), [0.0], [1.0], [False])
-        order = np.argsort(times, kind="stable")
-        # Place the cursor at jump frame 0 (writing a first pose), then visit the times in increasing order.
-        raise_for(place(tables, st, 0, float(times[order[0]]), out[0][0], out[1][0], out[2][0]), clip, 0)
-        err, _ = sample_sorted(tables, st, times, order, *out)
+        state = new_state(tables, np.zeros(1, np.int64), [0.0], [1.0], [False])
+        err, _ = sample_times(tables, state, times, tuple(a.reshape(m * b, -1) for a in out))
         raise_for(err, clip, 0)
     return out

@@ -20,7 +20,7 @@ from loligo.anim.runtime.bits import padded
 from loligo.anim.runtime.compressed_clip import CompressedClip
 from loligo.anim.runtime.decode import rest_pose
 from loligo.anim.runtime.formats import BITSQUID_QUAT_BITS, BITSQUID_VECTOR_BITS, BITSQUID_VECTOR_RANGE
-from loligo.anim.runtime.hermite import hermite4
+from loligo.anim.runtime.hermite import segment_weights
 from loligo.anim.runtime.jumps import SNAPSHOT_KEYS
 from loligo.anim.runtime.layout import BITSQUID, GRID, MAX_FIELDS, SEGMENT, SPARSE
 from loligo.anim.runtime.stream import _MESSAGES, decode_blocks
@@ -219,229 +219,233 @@ def state_bytes(state: CursorState) -> int:
 
 
 _INV_SQRT2 = 1.0 / math.sqrt(2.0)
+_QUAT_TOP = float((1 << BITSQUID_QUAT_BITS) - 1)
+_VECTOR_TOP = float((1 << BITSQUID_VECTOR_BITS) - 1)
+_VECTOR_SPAN = 2.0 * BITSQUID_VECTOR_RANGE
+_VECTOR_RANGE = float(BITSQUID_VECTOR_RANGE)
+Pose = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
-@njit(nogil=True, cache=True, inline="always")
-def _dequantize(tb: ClipTables, tj: int, fields: np.ndarray, out: np.ndarray) -> None:
-    """Curve point of global track ``tj`` from its quantized ``fields (4,)`` into ``out (4,)`` (as
-    ``loligo.anim.runtime.decode.key_values``: rotations not yet normalised nor referenced)."""
-    rotation = tb.sub_track[tj] == 0
-    if tb.encoding[tj] != BITSQUID:
-        s = tb.step[tj]
-        for c in range(tb.n_fields[tj]):
-            out[c] = fields[c] * s
-        if rotation and tb.drop_w[tj]:
-            out[3] = math.sqrt(max(0.0, 1.0 - (out[0] * out[0] + out[1] * out[1] + out[2] * out[2])))
-    elif rotation:
-        top = float((1 << BITSQUID_QUAT_BITS) - 1)
-        largest = int(fields[0])
-        norm = 0.0
-        slot = 0
-        for c in range(4):
-            if c == largest:
-                continue
-            v = (fields[1 + slot] / top * 2.0 - 1.0) * _INV_SQRT2
-            out[c] = v
-            norm += v * v
-            slot += 1
-        out[largest] = math.sqrt(max(0.0, 1.0 - norm))
-    else:
-        top = float((1 << BITSQUID_VECTOR_BITS) - 1)
-        for c in range(3):
-            out[c] = fields[c] / top * (2.0 * BITSQUID_VECTOR_RANGE) - BITSQUID_VECTOR_RANGE
+_NO_TIMES = np.zeros(0)
+_NO_ORDER = np.zeros(0, np.int64)
 
 
-@njit(nogil=True, cache=True)
-def _reset(tb: ClipTables, st: CursorState, i: int, g: int) -> None:
-    """Put instance ``i`` at global jump frame ``g``: restore its snapshot, cursor at the frame's block."""
-    c = st.clip[i]
-    t0 = tb.track_start[c]
-    s0 = st.track_start[i]
-    block = tb.jump_block[g]
-    row = tb.jump_row[g]
-    for j in range(tb.track_start[c + 1] - t0):
-        tj = t0 + j
-        sj = s0 + j
-        st.cur_seg[sj] = -1
-        st.mask_left[sj] = 0
-        st.seg_bits[sj, :] = 0
-        st.seg_base[sj, :] = 0
-        if tb.encoding[tj] == GRID:
-            k = 0 if block == 0 else block + 2
-            st.first_key[sj] = k
-            st.next_key[sj] = k
-        else:
-            r = row + j
-            first = tb.snap_first[r]
-            n = tb.snap_count[r]
-            for q in range(n):
-                w = WINDOW * sj + ((first + q) & (WINDOW - 1))
-                st.key_time[w] = tb.snap_time[r, q]
-                st.key_fields[w, :] = tb.snap_fields[r, q, :]
-            st.first_key[sj] = first
-            st.next_key[sj] = first + n
-            if tb.encoding[tj] == SPARSE and n:
-                st.mask_left[sj] = tb.snap_mask[r]
-                st.seg_bits[sj, :] = tb.snap_seg_bits[r, :]
-                st.seg_base[sj, :] = tb.snap_seg_base[r, :]
-                st.cur_seg[sj] = int(tb.snap_time[r, n - 1]) // SEGMENT
-        st.valued[sj] = st.first_key[sj]
-    st.block[i] = block
-    st.pos[i] = tb.jump_bit[g]
+@njit(nogil=True, cache=True, error_model="numpy")
+def _run(tb: ClipTables, st: CursorState, start: int, stop: int, dt: float, times: np.ndarray, order: np.ndarray,
+         fresh: bool, rot, tr, sc):  # fmt: skip
+    """Move instances and write their local poses into rows of ``rot (R, 4)``, ``tr (R, 3)``, ``sc (R, 3)``.
 
+    - ``order`` empty, ``times`` empty: instances ``start .. stop-1`` advance by ``dt`` s times their speed;
+    - ``order`` empty: instance ``i`` goes to ``times[i - start]`` s;
+    - else: instance ``start`` visits ``times[order[q]]`` for every ``q``, pose ``m = order[q]`` going to rows
+      ``m * B .. m * B + B - 1`` (``B`` bones of its clip), for many poses of one clip at once.
 
-@njit(nogil=True, cache=True)
-def _forward(tb: ClipTables, st: CursorState, i: int, end_block: int) -> int:
-    """Read instance ``i``'s stream blocks up to ``end_block - 1`` into its window; returns an error code."""
-    c = st.clip[i]
-    t0, t1 = tb.track_start[c], tb.track_start[c + 1]
-    s0, s1 = st.track_start[i], st.track_start[i] + t1 - t0
-    pos, err = decode_blocks(
-        tb.stream[tb.stream_start[c] : tb.stream_start[c + 1]], tb.stream_bits[c], st.pos[i], st.block[i], end_block,
-        tb.encoding[t0:t1], tb.n_keys[t0:t1], tb.window_offset, tb.n_fields[t0:t1], tb.time_bits[t0:t1],
-        tb.field_bits[t0:t1], tb.len_bits[t0:t1], tb.range_bits[t0:t1], tb.qmin[t0:t1], tb.num_samples[c],
-        st.next_key[s0:s1], st.seg_bits[s0:s1], st.seg_base[s0:s1], st.cur_seg[s0:s1], st.mask_left[s0:s1],
-        st.key_time[WINDOW * s0 : WINDOW * s1], st.key_fields[WINDOW * s0 : WINDOW * s1], st.bits_used[s0:s1],
-        WINDOW,
-    )  # fmt: skip
-    st.pos[i] = pos
-    st.block[i] = end_block
-    return err
-
-
-@njit(nogil=True, cache=True)
-def _evaluate(tb: ClipTables, st: CursorState, i: int, x: float, rot, tr, sc) -> None:
-    """Write instance ``i``'s local pose at ``x`` (samples) into its rows of ``rot``, ``tr``, ``sc``."""
-    c = st.clip[i]
-    b0 = tb.bone_start[c]
-    o0 = st.bone_start[i]
-    for b in range(tb.bone_start[c + 1] - b0):
-        rot[o0 + b, :] = tb.rest_rotations[b0 + b, :]
-        tr[o0 + b, :] = tb.rest_translations[b0 + b, :]
-        sc[o0 + b, :] = tb.rest_scales[b0 + b, :]
-    t0 = tb.track_start[c]
-    s0 = st.track_start[i]
-    val = st.scratch[i]
+    ``fresh``: the instance's state is not valid yet (place it from its jump frame). Returns ``(error code of the
+    stream decoder, instance)``, ``(0, -1)`` when all went well. One flat function on purpose: a Numba call that
+    passes arrays costs two reference count updates per array, more than the work per track.
+    """
     mask = WINDOW - 1
-    for j in range(tb.track_start[c + 1] - t0):
-        tj = t0 + j
-        sj = s0 + j
-        hi = st.next_key[sj]
-        lo = max(st.first_key[sj], hi - WINDOW)
-        w0 = WINDOW * sj
-        # Keys read since the last evaluation get their values (only the window's last WINDOW matter).
-        for k in range(max(st.valued[sj], lo), hi):
-            _dequantize(tb, tj, st.key_fields[w0 + (k & mask)], st.key_values[w0 + (k & mask)])
-        st.valued[sj] = hi
-        times = st.key_time[w0 : w0 + WINDOW]
-        seg = lo
-        for k in range(lo + 1, hi - 1):
-            if times[k & mask] <= x:
-                seg = k
-        n = tb.n_keys[tj]
-        rotation = tb.sub_track[tj] == 0
-        width = 4 if rotation else 3
-        im = ((seg - 1) & mask) if seg > 0 else -1
-        ip = ((seg + 2) & mask) if seg + 2 < n else -1
-        hermite4(times, st.key_values[w0 : w0 + WINDOW, :width], im, seg & mask, (seg + 1) & mask, ip, x, rotation,
-                 val)  # fmt: skip
-        bone = o0 + tb.bone[tj]
-        if rotation:
-            norm = math.sqrt(val[0] * val[0] + val[1] * val[1] + val[2] * val[2] + val[3] * val[3])
-            if norm > 0.0:
-                x0, y0, z0, w0_ = val[0] / norm, val[1] / norm, val[2] / norm, val[3] / norm
-            else:
-                x0, y0, z0, w0_ = 0.0, 0.0, 0.0, 1.0
-            ref = tb.reference[tj]
-            ax, ay, az, aw = ref[0], ref[1], ref[2], ref[3]
-            rot[bone, 0] = aw * x0 + ax * w0_ + ay * z0 - az * y0
-            rot[bone, 1] = aw * y0 - ax * z0 + ay * w0_ + az * x0
-            rot[bone, 2] = aw * z0 + ax * y0 - ay * x0 + az * w0_
-            rot[bone, 3] = aw * w0_ - ax * x0 - ay * y0 - az * z0
-        elif tb.sub_track[tj] == 1:
-            tr[bone, 0], tr[bone, 1], tr[bone, 2] = val[0], val[1], val[2]
+    sampling = order.shape[0] > 0
+    for q in range(order.shape[0] if sampling else stop - start):
+        if sampling:
+            i = start
+            m = order[q]
+            t = times[m]
+            c = st.clip[i]
+            o0 = m * (tb.bone_start[c + 1] - tb.bone_start[c])
         else:
-            sc[bone, 0], sc[bone, 1], sc[bone, 2] = val[0], val[1], val[2]
-
-
-@njit(nogil=True, cache=True)
-def _jump_for(tb: ClipTables, c: int, sample: int) -> int:
-    """Global index of clip ``c``'s latest jump frame whose window covers ``sample``."""
-    g = tb.jump_start[c]
-    for h in range(tb.jump_start[c] + 1, tb.jump_start[c + 1]):
-        if tb.jump_first_sample[h] <= sample:
-            g = h
-    return g
-
-
-@njit(nogil=True, cache=True)
-def goto(tb: ClipTables, st: CursorState, i: int, t: float, rot, tr, sc) -> int:
-    """Put instance ``i`` at time ``t`` (s; wrapped when it loops, clamped otherwise), moving its cursor
-    forward when it can and through a jump frame when it must, and write its pose; returns an error code."""
-    c = st.clip[i]
-    last = tb.num_samples[c] - 1
-    rate = tb.sample_rate[c]
-    duration = last / rate
-    if duration <= 0.0:
-        t = 0.0
-    elif st.loop[i]:
-        t = t % duration
-    else:
-        t = min(max(t, 0.0), duration)
-    st.time[i] = t
-    x = min(max(t * rate, 0.0), float(last))
-    f = int(math.floor(x))
-    g = _jump_for(tb, c, f)
-    # Behind the cursor, or a jump frame ahead of it: restart there (looping wraps through jump frame 0).
-    if f + 1 < st.block[i] or tb.jump_block[g] > st.block[i]:
-        _reset(tb, st, i, g)
-    if f + 1 > st.block[i]:
-        err = _forward(tb, st, i, f + 1)
-        if err:
-            return err
-    _evaluate(tb, st, i, x, rot, tr, sc)
-    return 0
-
-
-@njit(nogil=True, cache=True)
-def place(tb: ClipTables, st: CursorState, i: int, t: float, rot, tr, sc) -> int:
-    """Put a new (or lost) instance ``i`` at jump frame 0, then at time ``t``; returns an error code."""
-    _reset(tb, st, i, tb.jump_start[st.clip[i]])
-    return goto(tb, st, i, t, rot, tr, sc)
-
-
-@njit(nogil=True, cache=True)
-def advance_range(tb: ClipTables, st: CursorState, dt: float, start: int, stop: int, rot, tr, sc):
-    """Advance instances ``start .. stop-1`` by ``dt`` seconds times their speed and write their poses;
-    returns ``(error code, instance)``, ``(0, -1)`` when all went well."""
-    for i in range(start, stop):
-        err = goto(tb, st, i, st.time[i] + dt * st.speed[i], rot, tr, sc)
-        if err:
-            return err, i
+            i = start + q
+            t = times[q] if times.shape[0] else st.time[i] + dt * st.speed[i]
+            c = st.clip[i]
+            o0 = st.bone_start[i]
+        # Where the instance goes: wrapped when it loops, clamped otherwise.
+        last = tb.num_samples[c] - 1
+        rate = tb.sample_rate[c]
+        duration = last / rate
+        if duration <= 0.0:
+            t = 0.0
+        elif st.loop[i]:
+            t = t % duration
+        else:
+            t = min(max(t, 0.0), duration)
+        st.time[i] = t
+        x = min(max(t * rate, 0.0), float(last))
+        f = int(math.floor(x))
+        t0, t1 = tb.track_start[c], tb.track_start[c + 1]
+        s0 = st.track_start[i]
+        s1 = s0 + t1 - t0
+        g = tb.jump_start[c]  # the latest jump frame whose windows cover sample f
+        for h in range(g + 1, tb.jump_start[c + 1]):
+            if tb.jump_first_sample[h] <= f:
+                g = h
+        # Behind the cursor or a jump frame ahead of it: restart at the jump frame (looping wraps through 0).
+        if (fresh and (q == 0 or not sampling)) or f + 1 < st.block[i] or tb.jump_block[g] > st.block[i]:
+            block = tb.jump_block[g]
+            row = tb.jump_row[g]
+            for j in range(t1 - t0):
+                tj = t0 + j
+                sj = s0 + j
+                st.cur_seg[sj] = -1
+                st.mask_left[sj] = 0
+                for k in range(MAX_FIELDS):
+                    st.seg_bits[sj, k] = 0
+                    st.seg_base[sj, k] = 0
+                if tb.encoding[tj] == GRID:
+                    st.first_key[sj] = 0 if block == 0 else block + 2
+                    st.next_key[sj] = st.first_key[sj]
+                else:
+                    r = row + j
+                    first = tb.snap_first[r]
+                    n = tb.snap_count[r]
+                    for p in range(n):
+                        w = WINDOW * sj + ((first + p) & mask)
+                        st.key_time[w] = tb.snap_time[r, p]
+                        for k in range(MAX_FIELDS):
+                            st.key_fields[w, k] = tb.snap_fields[r, p, k]
+                    st.first_key[sj] = first
+                    st.next_key[sj] = first + n
+                    if tb.encoding[tj] == SPARSE and n:
+                        st.mask_left[sj] = tb.snap_mask[r]
+                        for k in range(MAX_FIELDS):
+                            st.seg_bits[sj, k] = tb.snap_seg_bits[r, k]
+                            st.seg_base[sj, k] = tb.snap_seg_base[r, k]
+                        st.cur_seg[sj] = int(tb.snap_time[r, n - 1]) // SEGMENT
+                st.valued[sj] = st.first_key[sj]
+            st.block[i] = block
+            st.pos[i] = tb.jump_bit[g]
+        # Forward: read the stream from the cursor up to block f into the window.
+        if f + 1 > st.block[i]:
+            pos, err = decode_blocks(
+                tb.stream[tb.stream_start[c] : tb.stream_start[c + 1]], tb.stream_bits[c], st.pos[i], st.block[i],
+                f + 1, tb.encoding[t0:t1], tb.n_keys[t0:t1], tb.window_offset, tb.n_fields[t0:t1],
+                tb.time_bits[t0:t1], tb.field_bits[t0:t1], tb.len_bits[t0:t1], tb.range_bits[t0:t1],
+                tb.qmin[t0:t1], tb.num_samples[c], st.next_key[s0:s1], st.seg_bits[s0:s1], st.seg_base[s0:s1],
+                st.cur_seg[s0:s1], st.mask_left[s0:s1], st.key_time[WINDOW * s0 : WINDOW * s1],
+                st.key_fields[WINDOW * s0 : WINDOW * s1], st.bits_used[s0:s1], WINDOW,
+            )  # fmt: skip
+            st.pos[i] = pos
+            st.block[i] = f + 1
+            if err:
+                st.block[i] = -1  # the window is not usable: the next move restarts at a jump frame
+                return err, i
+        # Evaluate: the rest pose, then every animated track's segment from its window.
+        b0 = tb.bone_start[c]
+        for b in range(tb.bone_start[c + 1] - b0):
+            for k in range(4):
+                rot[o0 + b, k] = tb.rest_rotations[b0 + b, k]
+            for k in range(3):
+                tr[o0 + b, k] = tb.rest_translations[b0 + b, k]
+                sc[o0 + b, k] = tb.rest_scales[b0 + b, k]
+        val = st.scratch[i]
+        for j in range(t1 - t0):
+            tj = t0 + j
+            sj = s0 + j
+            w0 = WINDOW * sj
+            hi = st.next_key[sj]
+            lo = max(st.first_key[sj], hi - WINDOW)
+            rotation = tb.sub_track[tj] == 0
+            # Values of the keys read since the last evaluation (as decode.key_values; only the last WINDOW).
+            for k in range(max(st.valued[sj], lo), hi):
+                r = w0 + (k & mask)
+                if tb.encoding[tj] != BITSQUID:
+                    step = tb.step[tj]
+                    for e in range(tb.n_fields[tj]):
+                        st.key_values[r, e] = st.key_fields[r, e] * step
+                    if rotation and tb.drop_w[tj]:
+                        qx, qy, qz = st.key_values[r, 0], st.key_values[r, 1], st.key_values[r, 2]
+                        st.key_values[r, 3] = math.sqrt(max(0.0, 1.0 - (qx * qx + qy * qy + qz * qz)))
+                elif rotation:  # smallest three
+                    largest = st.key_fields[r, 0]
+                    norm = 0.0
+                    slot = 1
+                    for e in range(4):
+                        if e != largest:
+                            v = (st.key_fields[r, slot] / _QUAT_TOP * 2.0 - 1.0) * _INV_SQRT2
+                            st.key_values[r, e] = v
+                            norm += v * v
+                            slot += 1
+                    st.key_values[r, largest] = math.sqrt(max(0.0, 1.0 - norm))
+                else:
+                    for e in range(3):
+                        st.key_values[r, e] = st.key_fields[r, e] / _VECTOR_TOP * _VECTOR_SPAN - _VECTOR_RANGE
+            st.valued[sj] = hi
+            seg = lo
+            for k in range(lo + 1, hi - 1):
+                if st.key_time[w0 + (k & mask)] <= x:
+                    seg = k
+            has_m = seg > 0
+            has_p = seg + 2 < tb.n_keys[tj]
+            rm = w0 + ((seg - 1) & mask)
+            r0 = w0 + (seg & mask)
+            r1 = w0 + ((seg + 1) & mask)
+            rp = w0 + ((seg + 2) & mask)
+            kt = st.key_time
+            wm, wa, wb, wp = segment_weights(kt[rm], kt[r0], kt[r1], kt[rp], x, has_m, has_p)
+            kv = st.key_values
+            if rotation:  # neighbours into the hemisphere of D_i, as hermite4 does
+                d1 = dm = dp = 0.0
+                for e in range(4):
+                    d1 += kv[r0, e] * kv[r1, e]
+                    dm += kv[r0, e] * kv[rm, e]
+                    dp += kv[r1, e] * kv[rp, e]
+                s1 = -1.0 if d1 < 0.0 else 1.0
+                wb *= s1
+                if dm < 0.0:
+                    wm = -wm
+                if s1 * dp < 0.0:
+                    wp = -wp
+                wp *= s1
+            for e in range(4):
+                v = wa * kv[r0, e] + wb * kv[r1, e]
+                if has_m:
+                    v += wm * kv[rm, e]
+                if has_p:
+                    v += wp * kv[rp, e]
+                val[e] = v
+            bone = o0 + tb.bone[tj]
+            if rotation:  # normalise (a zero quaternion is the identity), then apply the track's reference
+                norm = math.sqrt(val[0] * val[0] + val[1] * val[1] + val[2] * val[2] + val[3] * val[3])
+                if norm > 0.0:
+                    qx, qy, qz, qw = val[0] / norm, val[1] / norm, val[2] / norm, val[3] / norm
+                else:
+                    qx, qy, qz, qw = 0.0, 0.0, 0.0, 1.0
+                ax, ay, az, aw = tb.reference[tj, 0], tb.reference[tj, 1], tb.reference[tj, 2], tb.reference[tj, 3]
+                rot[bone, 0] = aw * qx + ax * qw + ay * qz - az * qy
+                rot[bone, 1] = aw * qy - ax * qz + ay * qw + az * qx
+                rot[bone, 2] = aw * qz + ax * qy - ay * qx + az * qw
+                rot[bone, 3] = aw * qw - ax * qx - ay * qy - az * qz
+            elif tb.sub_track[tj] == 1:
+                tr[bone, 0], tr[bone, 1], tr[bone, 2] = val[0], val[1], val[2]
+            else:
+                sc[bone, 0], sc[bone, 1], sc[bone, 2] = val[0], val[1], val[2]
     return 0, -1
 
 
-@njit(nogil=True, cache=True)
-def seek_range(tb: ClipTables, st: CursorState, times: np.ndarray, start: int, stop: int, rot, tr, sc):
-    """Put instances ``start .. stop-1`` at ``times[i - start]`` (s) and write their poses; as
-    :func:`advance_range`."""
-    for i in range(start, stop):
-        err = goto(tb, st, i, times[i - start], rot, tr, sc)
-        if err:
-            return err, i
-    return 0, -1
+def place(
+    tables: ClipTables, state: CursorState, start: int, stop: int, times: np.ndarray, out: Pose
+) -> tuple[int, int]:
+    """Put new instances ``start .. stop-1`` at ``times (stop - start,)`` s, from their jump frames, and write
+    their poses into ``out``; returns ``(error code, instance)``."""
+    return _run(tables, state, start, stop, 0.0, times, _NO_ORDER, True, *out)
 
 
-@njit(nogil=True, cache=True)
-def sample_sorted(tb: ClipTables, st: CursorState, times: np.ndarray, order: np.ndarray, rot, tr, sc):
-    """Pose ``m`` of ``rot (M, B, 4)`` etc. at ``times[m]`` for instance 0, visiting ``order`` (times sorted,
-    so the cursor mostly moves forward); returns ``(error code, index)``."""
-    for q in range(order.shape[0]):
-        m = order[q]
-        err = goto(tb, st, 0, times[m], rot[m], tr[m], sc[m])
-        if err:
-            return err, m
-    return 0, -1
+def advance_range(tables: ClipTables, state: CursorState, dt: float, start: int, stop: int, out: Pose
+                  ) -> tuple[int, int]:  # fmt: skip
+    """Advance instances ``start .. stop-1`` by ``dt`` s times their speeds and write their poses into ``out``."""
+    return _run(tables, state, start, stop, dt, _NO_TIMES, _NO_ORDER, False, *out)
+
+
+def seek_range(tables: ClipTables, state: CursorState, times: np.ndarray, start: int, stop: int, out: Pose
+               ) -> tuple[int, int]:  # fmt: skip
+    """Put instances ``start .. stop-1`` at ``times (stop - start,)`` s and write their poses into ``out``."""
+    return _run(tables, state, start, stop, 0.0, times, _NO_ORDER, False, *out)
+
+
+def sample_times(tables: ClipTables, state: CursorState, times: np.ndarray, out: Pose) -> tuple[int, int]:
+    """Poses of instance 0 (a fresh state) at ``times (M,)`` s into ``out`` ``(M * B, 4|3|3)``, pose ``m`` in rows
+    ``m * B ..``; the times are visited in increasing order, so the cursor mostly reads forward."""
+    order = np.argsort(times, kind="stable").astype(np.int64)
+    return _run(tables, state, 0, 1, 0.0, times, order, True, *out)
 
 
 def raise_for(err: int, clip: CompressedClip, instance: int) -> None:

@@ -89,3 +89,36 @@ def eval_curve(times: np.ndarray, values: np.ndarray, xs: np.ndarray, rotation: 
         x = min(max(xs[j], times[0]), times[n - 1])
         i = segment_of(times, 0, n, x) if n > 1 else 0
         eval_segment(times, values, i, x, rotation, out[j])
+
+
+@njit(nogil=True, cache=True, error_model="numpy")
+def segment_weights(
+    tm: float, t0: float, t1: float, tp: float, x: float, has_m: bool, has_p: bool
+) -> tuple[float, float, float, float]:
+    """The segment of :func:`hermite4` at ``x`` as weights ``(wm, w0, w1, wp)`` of the points ``D_{i-1}, D_i,
+    D_{i+1}, D_{i+2}`` at times ``tm, t0, t1, tp`` (``has_m``/``has_p`` false: no such neighbour, one-sided
+    tangent, weight 0). Scalars only, so that a playback kernel can inline it (hemisphere signs are the caller's).
+    """
+    dt = t1 - t0
+    u = (x - t0) / dt
+    u2 = u * u
+    u3 = u2 * u
+    w0 = 2.0 * u3 - 3.0 * u2 + 1.0
+    w1 = -2.0 * u3 + 3.0 * u2
+    a = (u3 - 2.0 * u2 + u) * dt  # times the tangent at D_i
+    b = (u3 - u2) * dt  # times the tangent at D_{i+1}
+    wm = 0.0
+    wp = 0.0
+    if has_m:
+        wm = -a / (t1 - tm)
+        w1 -= wm
+    else:
+        w1 += a / dt
+        w0 -= a / dt
+    if has_p:
+        wp = b / (tp - t0)
+        w0 -= wp
+    else:
+        w1 += b / dt
+        w0 -= b / dt
+    return wm, w0, w1, wp

@@ -8,6 +8,7 @@ import numpy as np
 from loligo.anim.runtime.compressed_clip import CompressedClip
 from loligo.anim.runtime.cursor import (
     WINDOW,
+    Pose,
     advance_range,
     build_tables,
     new_state,
@@ -16,8 +17,6 @@ from loligo.anim.runtime.cursor import (
     seek_range,
     state_bytes,
 )
-
-Pose = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 def pose_buffers(num_bones: int, dtype: type = np.float32) -> Pose:
@@ -55,8 +54,8 @@ class Playback:
         self.rotations, self.translations, self.scales = out
         self._tables = build_tables([clip])
         self._state = new_state(self._tables, np.zeros(1, np.int64), [float(time)], [float(speed)], [bool(loop)])
-        self._target = np.zeros(1)  # the time a seek goes to, reused: no move allocates
-        raise_for(place(self._tables, self._state, 0, float(time), *out), clip, 0)
+        self._target = np.array([float(time)])  # the time a seek goes to, reused: no move allocates
+        raise_for(place(self._tables, self._state, 0, 1, self._target, out)[0], clip, 0)
 
     @property
     def time(self) -> float:
@@ -95,14 +94,14 @@ class Playback:
 
     def advance(self, dt: float) -> Pose:
         """Move ``dt`` seconds (times :attr:`speed`; a negative move is a seek) and write the pose."""
-        err, _ = advance_range(self._tables, self._state, float(dt), 0, 1, *self.pose())
+        err, _ = advance_range(self._tables, self._state, float(dt), 0, 1, self.pose())
         raise_for(err, self.clip, 0)
         return self.pose()
 
     def seek(self, t: float) -> Pose:
         """Jump to ``t`` seconds (wrapped or clamped as the loop mode says) and write the pose."""
         self._target[0] = t
-        err, _ = seek_range(self._tables, self._state, self._target, 0, 1, *self.pose())
+        err, _ = seek_range(self._tables, self._state, self._target, 0, 1, self.pose())
         raise_for(err, self.clip, 0)
         return self.pose()
 
