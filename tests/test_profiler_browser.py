@@ -86,7 +86,7 @@ def crowd(tmp_path: Path) -> Iterator:
     compiled_clips(cache)  # compile the shipped clips before the engine starts, not while the page waits
     trace = tmp_path / "live.json"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "loligo", "demo", "--characters", "100", "--frames", "0", "--fps", "30",
+        [sys.executable, "-m", "loligo", "demo", "--characters", "1000", "--frames", "0", "--fps", "30",
          "--threads", "2", "--profile-port", "0", "--profile", str(trace)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env={**os.environ, "LOLIGO_CACHE_DIR": str(cache)},
     )  # fmt: skip
@@ -120,12 +120,15 @@ def test_live_view_of_the_crowd_shows_kernel_bars(page: Page, viewer, crowd, tmp
     page.wait_for_function(f"profilerView.range()[1] - profilerView.range()[0] < {before[1] - before[0]} * 0.7")
     assert not page.locator("#follow").is_checked()
 
-    # Frame on one whole frame (the player's update to the end of the scene graph's), then hover a kernel: the
-    # tooltip names it.
+    # Frame on one whole frame (the player's update to the end of the scene graph's) where the worker ran kernel
+    # jobs too, then hover a kernel: the tooltip names it.
     page.evaluate(
         """() => {
-             const p = profilerView.find('AnimationPlayer::update').at(-2);
-             const g = profilerView.find('SceneGraphManager::update').find(b => b.ts > p.ts);
+             const onWorker = profilerView.find('animation_player_kernel').filter(k => k.thread !== 'MainThread');
+             const graphs = profilerView.find('SceneGraphManager::update');
+             const p = profilerView.find('AnimationPlayer::update').filter(p =>
+               onWorker.some(k => k.ts >= p.ts && k.ts <= p.ts + p.dur) && graphs.some(g => g.ts > p.ts)).at(-1);
+             const g = graphs.find(b => b.ts > p.ts);
              const pad = (g.ts + g.dur - p.ts) * 0.05;
              profilerView.setRange(p.ts - pad, g.ts + g.dur + pad);
            }"""
