@@ -99,3 +99,14 @@ def test_bad_options_are_one_line_and_exit_code_2(env: dict[str, str], tmp_path:
     done = _demo({**env, "LOLIGO_CACHE_DIR": str(unwritable / "cache")}, "--frames", "1")
     assert done.returncode == 2 and "cannot write the compiled clips under" in done.stderr
     assert "Traceback" not in done.stderr
+
+
+def test_bench_crowd_prints_each_thread_count_and_the_verdict(env: dict[str, str]) -> None:
+    args = [sys.executable, "-m", "loligo", "bench", "crowd", "--bones", "3000", "--frames", "4", "--block", "2"]
+    done = subprocess.run([*args, "--json"], capture_output=True, text=True, env=env, timeout=300)
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)
+    assert [r["threads"] for r in result["runs"]] == [1, 2] and result["frames"] == 4
+    table = subprocess.run([*args, "-t", "2"], capture_output=True, text=True, env=env, timeout=300)
+    assert table.returncode == 0, table.stderr
+    assert "both ms" in table.stdout and "the 3.0 ms target" in table.stdout
