@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -101,3 +102,10 @@ def test_a_frame_is_the_two_systems_with_their_kernel_jobs_inside(clips: list[Co
             assert all(start <= a <= b <= end for a, b in by_name[kernel])
         counters = [c for t in frame.threads for c in t.counters]
         assert [(c[0], c[2]) for c in counters] == [("bones", float(world.num_bones))]
+
+
+def test_a_refused_job_count_leaves_no_worker_thread_behind(clips: list[CompressedClip]) -> None:
+    before = set(threading.enumerate())
+    with pytest.raises(ValueError, match="kernel_jobs must be at least 1, got 0"):
+        World(clips, threads=2, kernel_jobs=0)
+    assert all(not t.is_alive() for t in set(threading.enumerate()) - before)

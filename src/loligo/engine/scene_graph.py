@@ -104,6 +104,8 @@ class SceneGraph:
         self.unit_offsets = np.ascontiguousarray(unit_offsets, dtype=np.int64)
         self.placements = np.ascontiguousarray(placements, dtype=np.float32)
         self.jobs = jobs
+        if kernel_jobs < 1:
+            raise ValueError(f"kernel_jobs must be at least 1, got {kernel_jobs}")
         self.kernel_jobs = kernel_jobs
         self.scope = scope
         self.validate()

@@ -45,7 +45,11 @@ class World:
         self.jobs = JobSystem(threads)
         self.kernel_jobs = kernel_jobs
         self.recorder = recorder
-        self.player = AnimationPlayer(clips, self.jobs, kernel_jobs, recorder.scope)
+        try:
+            self.player = AnimationPlayer(clips, self.jobs, kernel_jobs, recorder.scope)
+        except BaseException:
+            self.jobs.close()  # no worker threads left behind by a refused argument
+            raise
         self._positions: list[np.ndarray] = []
         self._headings: list[float] = []
         self._graph: SceneGraph | None = None
