@@ -7,6 +7,7 @@ the same time. :func:`sample_many` evaluates one clip at many times, walking one
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Sequence
 
 import numpy as np
@@ -44,6 +45,7 @@ class BatchPlayer:
         self._speed: list[float] = []
         self._loop: list[bool] = []
         self._state: CursorState | None = None
+        self._building = threading.Lock()  # the first advance may come from several threads at once
 
     def add(self, clip_index: int, time: float = 0.0, speed: float = 1.0, loop: bool = True) -> int:
         """A new instance of ``clips[clip_index]`` at ``time`` seconds playing at ``speed``; returns its id."""
@@ -62,19 +64,24 @@ class BatchPlayer:
 
     def _built(self) -> CursorState:
         if self._state is None:
-            st = new_state(self._tables, np.array(self._clip, np.int64), self._time, self._speed, self._loop)
-            n = int(st.bone_start[-1])
-            self._out = (np.zeros((n, 4), np.float32), np.zeros((n, 3), np.float32), np.zeros((n, 3), np.float32))
-            err, i = place(self._tables, st, 0, len(self._clip), st.time.copy(), self._out)
-            if err:
-                raise_for(err, self.clips[self._clip[i]], i)
-            parents = []
-            for i, c in enumerate(self._clip):
-                p = self.clips[c].layout.parents
-                parents.append(np.where(p >= 0, p + st.bone_start[i], -1))
-            self._parents = np.concatenate(parents).astype(np.int32) if parents else np.zeros(0, np.int32)
-            self._state = st
+            with self._building:
+                if self._state is None:
+                    self._build()
         return self._state
+
+    def _build(self) -> None:
+        st = new_state(self._tables, np.array(self._clip, np.int64), self._time, self._speed, self._loop)
+        n = int(st.bone_start[-1])
+        self._out = (np.zeros((n, 4), np.float32), np.zeros((n, 3), np.float32), np.zeros((n, 3), np.float32))
+        err, i = place(self._tables, st, 0, len(self._clip), st.time.copy(), self._out)
+        if err:
+            raise_for(err, self.clips[self._clip[i]], i)
+        parents = [np.zeros(0, np.int64)]
+        for i, c in enumerate(self._clip):
+            p = self.clips[c].layout.parents
+            parents.append(np.where(p >= 0, p + st.bone_start[i], -1))
+        self._parents = np.concatenate(parents).astype(np.int32)
+        self._state = st
 
     # -- the interface of the engine ----------------------------------------------------------------------
 

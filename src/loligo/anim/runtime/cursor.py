@@ -228,11 +228,11 @@ Pose = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 _NO_TIMES = np.zeros(0)
 _NO_ORDER = np.zeros(0, np.int64)
+_TABLE_FIELDS = len(ClipTables._fields)
 
 
 @njit(nogil=True, cache=True, error_model="numpy")
-def _run(tb: ClipTables, st: CursorState, start: int, stop: int, dt: float, times: np.ndarray, order: np.ndarray,
-         fresh: bool, rot, tr, sc):  # fmt: skip
+def _run(start: int, stop: int, dt: float, times: np.ndarray, order: np.ndarray, fresh: bool, rot, tr, sc, *arrays):
     """Move instances and write their local poses into rows of ``rot (R, 4)``, ``tr (R, 3)``, ``sc (R, 3)``.
 
     - ``order`` empty, ``times`` empty: instances ``start .. stop-1`` advance by ``dt`` s times their speed;
@@ -242,8 +242,12 @@ def _run(tb: ClipTables, st: CursorState, start: int, stop: int, dt: float, time
 
     ``fresh``: the instance's state is not valid yet (place it from its jump frame). Returns ``(error code of the
     stream decoder, instance)``, ``(0, -1)`` when all went well. One flat function on purpose: a Numba call that
-    passes arrays costs two reference count updates per array, more than the work per track.
+    passes arrays costs two reference count updates per array, more than the work per track. ``arrays``: the
+    fields of a :class:`ClipTables`, then of a :class:`CursorState` (flat: Numba types a tuple argument in
+    Python on every call, but each array on its fast path).
     """
+    tb = ClipTables(*arrays[:_TABLE_FIELDS])
+    st = CursorState(*arrays[_TABLE_FIELDS:])
     mask = WINDOW - 1
     sampling = order.shape[0] > 0
     for q in range(order.shape[0] if sampling else stop - start):
@@ -426,26 +430,26 @@ def place(
 ) -> tuple[int, int]:
     """Put new instances ``start .. stop-1`` at ``times (stop - start,)`` s, from their jump frames, and write
     their poses into ``out``; returns ``(error code, instance)``."""
-    return _run(tables, state, start, stop, 0.0, times, _NO_ORDER, True, *out)
+    return _run(start, stop, 0.0, times, _NO_ORDER, True, *out, *tables, *state)
 
 
 def advance_range(tables: ClipTables, state: CursorState, dt: float, start: int, stop: int, out: Pose
                   ) -> tuple[int, int]:  # fmt: skip
     """Advance instances ``start .. stop-1`` by ``dt`` s times their speeds and write their poses into ``out``."""
-    return _run(tables, state, start, stop, dt, _NO_TIMES, _NO_ORDER, False, *out)
+    return _run(start, stop, dt, _NO_TIMES, _NO_ORDER, False, *out, *tables, *state)
 
 
 def seek_range(tables: ClipTables, state: CursorState, times: np.ndarray, start: int, stop: int, out: Pose
                ) -> tuple[int, int]:  # fmt: skip
     """Put instances ``start .. stop-1`` at ``times (stop - start,)`` s and write their poses into ``out``."""
-    return _run(tables, state, start, stop, 0.0, times, _NO_ORDER, False, *out)
+    return _run(start, stop, 0.0, times, _NO_ORDER, False, *out, *tables, *state)
 
 
 def sample_times(tables: ClipTables, state: CursorState, times: np.ndarray, out: Pose) -> tuple[int, int]:
     """Poses of instance 0 (a fresh state) at ``times (M,)`` s into ``out`` ``(M * B, 4|3|3)``, pose ``m`` in rows
     ``m * B ..``; the times are visited in increasing order, so the cursor mostly reads forward."""
     order = np.argsort(times, kind="stable").astype(np.int64)
-    return _run(tables, state, 0, 1, 0.0, times, order, True, *out)
+    return _run(0, 1, 0.0, times, order, True, *out, *tables, *state)
 
 
 def raise_for(err: int, clip: CompressedClip, instance: int) -> None:
