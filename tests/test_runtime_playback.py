@@ -5,21 +5,18 @@ move allocates nothing."""
 from __future__ import annotations
 
 import math
-import tracemalloc
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from numba.core.runtime import _nrt_python, rtsys
-from runtime_clips import CASES, case_id, compressed
+from runtime_clips import CASES, allocations, assert_pose, case_id, compressed
 
 from loligo.anim.runtime.compressed_clip import CompressedClip
 from loligo.anim.runtime.cursor import advance_range
 from loligo.anim.runtime.layout import BITSQUID, GRID, SPARSE
 from loligo.anim.runtime.playback import Playback, pose_buffers
 
-TOL = 1e-6
 RATES = (24.0, 30.0, 60.0, 144.0)
 
 
@@ -38,17 +35,6 @@ def clip_of(clip_dir):
         return cache[case]
 
     return get
-
-
-def assert_pose(pose, expected, what: str) -> None:
-    """Poses equal to ``TOL``; a rotation may be either sign (at a key's own time two segments meet, each
-    bringing its points into its own hemisphere)."""
-    for got, want, part in zip(pose, expected, ("rotations", "translations", "scales"), strict=True):
-        diff = np.abs(np.asarray(got, np.float64) - want).max(axis=-1, initial=0.0)
-        if part == "rotations":
-            diff = np.minimum(diff, np.abs(np.asarray(got, np.float64) + want).max(axis=-1, initial=0.0))
-        err = float(diff.max(initial=0.0))
-        assert err <= TOL, f"{what}: {part} differ by {err:.3g}"
 
 
 def float64_player(clip: CompressedClip, **kw) -> Playback:
@@ -155,34 +141,6 @@ def test_any_sequence_of_moves_lands_where_sample_says(clip_of, case, moves):
         t = target % clip.duration if loop else min(max(target, 0.0), clip.duration)
         assert math.isclose(player.time, t, abs_tol=1e-9)
         assert_pose(player.pose(), clip.sample(player.time), f"{op} {arg} at {player.time:.4f} s")
-
-
-def allocations(run_frames, empty_call) -> tuple[int, int, int]:
-    """What ``run_frames()`` allocates beyond what as many calls of ``empty_call()`` (the same Numba dispatch,
-    no work) do: ``(bytes it keeps, bytes its peak goes over the empty call's, Numba runtime allocations)``.
-    ``run_frames`` returns how many kernel calls it made. (Numba wraps every array argument in a runtime
-    record when it enters compiled code: those are the dispatch's, not the kernel's.)"""
-    was_counting = _nrt_python.memsys_stats_enabled()
-    _nrt_python.memsys_enable_stats()
-    tracemalloc.start()
-    try:
-        tracemalloc.reset_peak()
-        base, _ = tracemalloc.get_traced_memory()
-        nrt = rtsys.get_allocation_stats().alloc
-        empty_call()
-        nrt_per_call = rtsys.get_allocation_stats().alloc - nrt
-        _, dispatch_peak = tracemalloc.get_traced_memory()
-        tracemalloc.reset_peak()
-        nrt = rtsys.get_allocation_stats().alloc
-        before, _ = tracemalloc.get_traced_memory()
-        calls = run_frames()
-        after, peak = tracemalloc.get_traced_memory()
-        nrt = rtsys.get_allocation_stats().alloc - nrt
-    finally:
-        tracemalloc.stop()
-        if not was_counting:
-            _nrt_python.memsys_disable_stats()
-    return after - before, (peak - before) - (dispatch_peak - base), nrt - calls * nrt_per_call
 
 
 def test_moves_allocate_nothing_over_1000_frames(clip_of):
