@@ -34,7 +34,9 @@ class BatchPlayer:
     built again (new arrays, every instance re-placed at its time) if instances are added later. Instance
     ``i``'s bones are rows ``bone_offsets[i]:bone_offsets[i+1]`` of ``rotations (total_bones, 4)``,
     ``translations`` and ``scales`` ``(total_bones, 3)`` (float32, local space, parents first); ``parents`` gives
-    each row's parent row (``-1`` for roots). :meth:`advance` writes the poses of the instances it moves.
+    each row's parent row (``-1`` for roots). :meth:`advance` writes the poses of the instances it moves; the
+    rows of default and constant sub-tracks are written when an instance is placed or restarts at a jump frame
+    only, so the output arrays are the player's: read them, do not write into them.
     """
 
     def __init__(self, clips: Sequence[CompressedClip]) -> None:
@@ -150,6 +152,11 @@ class BatchPlayer:
         """Bytes of the state of every instance (cursors, decoder places, windows), outputs not counted."""
         return state_bytes(self._built())
 
+    @property
+    def stream_bits_read(self) -> int:
+        """Bits of clip stream every cursor has read so far (segment records and keys): the clip data touched."""
+        return int(self._built().bits_used.sum())
+
     def _range(self, start: int, stop: int | None) -> tuple[int, int]:
         n = self.num_instances
         stop = n if stop is None else stop
@@ -162,7 +169,7 @@ class BatchPlayer:
         Disjoint ranges may run on different threads at once (the kernel releases the GIL)."""
         st = self._built()
         start, stop = self._range(start, stop)
-        err, i = advance_range(self._tables, st, float(dt), start, stop, self._out)
+        err, i = advance_range(self._tables, st, float(dt), start, stop, self._out, rest=False)
         if err:
             raise_for(err, self.clips[self._clip[i]], i)
 
@@ -177,7 +184,7 @@ class BatchPlayer:
         times = np.ascontiguousarray(times, dtype=np.float64)
         if times.shape != (stop - start,):
             raise ValueError(f"times: expected shape ({stop - start},), got {times.shape}")
-        err, i = seek_range(self._tables, st, times, start, stop, self._out)
+        err, i = seek_range(self._tables, st, times, start, stop, self._out, rest=False)
         if err:
             raise_for(err, self.clips[self._clip[i]], i)
 

@@ -232,7 +232,19 @@ _TABLE_FIELDS = len(ClipTables._fields)
 
 
 @njit(nogil=True, cache=True, error_model="numpy")
-def _run(start: int, stop: int, dt: float, times: np.ndarray, order: np.ndarray, fresh: bool, rot, tr, sc, *arrays):
+def _run(
+    start: int,
+    stop: int,
+    dt: float,
+    times: np.ndarray,
+    order: np.ndarray,
+    fresh: bool,
+    rest: bool,
+    rot,
+    tr,
+    sc,
+    *arrays,
+):
     """Move instances and write their local poses into rows of ``rot (R, 4)``, ``tr (R, 3)``, ``sc (R, 3)``.
 
     - ``order`` empty, ``times`` empty: instances ``start .. stop-1`` advance by ``dt`` s times their speed;
@@ -240,7 +252,8 @@ def _run(start: int, stop: int, dt: float, times: np.ndarray, order: np.ndarray,
     - else: instance ``start`` visits ``times[order[q]]`` for every ``q``, pose ``m = order[q]`` going to rows
       ``m * B .. m * B + B - 1`` (``B`` bones of its clip), for many poses of one clip at once.
 
-    ``fresh``: the instance's state is not valid yet (place it from its jump frame). Returns ``(error code of the
+    ``fresh``: the instance's state is not valid yet (place it from its jump frame). ``rest``: write the rest pose
+    (default and constant sub-tracks) on every move, not only when the instance restarts at a jump frame. Returns ``(error code of the
     stream decoder, instance)``, ``(0, -1)`` when all went well. One flat function on purpose: a Numba call that
     passes arrays costs two reference count updates per array, more than the work per track. ``arrays``: the
     fields of a :class:`ClipTables`, then of a :class:`CursorState` (flat: Numba types a tuple argument in
@@ -283,7 +296,8 @@ def _run(start: int, stop: int, dt: float, times: np.ndarray, order: np.ndarray,
             if tb.jump_first_sample[h] <= f:
                 g = h
         # Behind the cursor or a jump frame ahead of it: restart at the jump frame (looping wraps through 0).
-        if (fresh and (q == 0 or not sampling)) or f + 1 < st.block[i] or tb.jump_block[g] > st.block[i]:
+        restart = (fresh and (q == 0 or not sampling)) or f + 1 < st.block[i] or tb.jump_block[g] > st.block[i]
+        if restart:
             block = tb.jump_block[g]
             row = tb.jump_row[g]
             for j in range(t1 - t0):
@@ -332,9 +346,10 @@ def _run(start: int, stop: int, dt: float, times: np.ndarray, order: np.ndarray,
             if err:
                 st.block[i] = -1  # the window is not usable: the next move restarts at a jump frame
                 return err, i
-        # Evaluate: the rest pose, then every animated track's segment from its window.
+        # Evaluate: the rest pose (rows that only a restart or another writer can have changed), then every
+        # animated track's segment from its window.
         b0 = tb.bone_start[c]
-        for b in range(tb.bone_start[c + 1] - b0):
+        for b in range(tb.bone_start[c + 1] - b0 if rest or restart or sampling else 0):
             for k in range(4):
                 rot[o0 + b, k] = tb.rest_rotations[b0 + b, k]
             for k in range(3):
@@ -430,26 +445,29 @@ def place(
 ) -> tuple[int, int]:
     """Put new instances ``start .. stop-1`` at ``times (stop - start,)`` s, from their jump frames, and write
     their poses into ``out``; returns ``(error code, instance)``."""
-    return _run(start, stop, 0.0, times, _NO_ORDER, True, *out, *tables, *state)
+    return _run(start, stop, 0.0, times, _NO_ORDER, True, True, *out, *tables, *state)
 
 
-def advance_range(tables: ClipTables, state: CursorState, dt: float, start: int, stop: int, out: Pose
-                  ) -> tuple[int, int]:  # fmt: skip
-    """Advance instances ``start .. stop-1`` by ``dt`` s times their speeds and write their poses into ``out``."""
-    return _run(start, stop, dt, _NO_TIMES, _NO_ORDER, False, *out, *tables, *state)
+def advance_range(tables: ClipTables, state: CursorState, dt: float, start: int, stop: int, out: Pose,
+                  rest: bool = True) -> tuple[int, int]:  # fmt: skip
+    """Advance instances ``start .. stop-1`` by ``dt`` s times their speeds and write their poses into ``out``
+    (``rest=False``: the default and constant rows only when an instance restarts, for outputs no one else
+    writes)."""
+    return _run(start, stop, dt, _NO_TIMES, _NO_ORDER, False, rest, *out, *tables, *state)
 
 
-def seek_range(tables: ClipTables, state: CursorState, times: np.ndarray, start: int, stop: int, out: Pose
-               ) -> tuple[int, int]:  # fmt: skip
-    """Put instances ``start .. stop-1`` at ``times (stop - start,)`` s and write their poses into ``out``."""
-    return _run(start, stop, 0.0, times, _NO_ORDER, False, *out, *tables, *state)
+def seek_range(tables: ClipTables, state: CursorState, times: np.ndarray, start: int, stop: int, out: Pose,
+               rest: bool = True) -> tuple[int, int]:  # fmt: skip
+    """Put instances ``start .. stop-1`` at ``times (stop - start,)`` s and write their poses into ``out`` (``rest``
+    as in :func:`advance_range`)."""
+    return _run(start, stop, 0.0, times, _NO_ORDER, False, rest, *out, *tables, *state)
 
 
 def sample_times(tables: ClipTables, state: CursorState, times: np.ndarray, out: Pose) -> tuple[int, int]:
     """Poses of instance 0 (a fresh state) at ``times (M,)`` s into ``out`` ``(M * B, 4|3|3)``, pose ``m`` in rows
     ``m * B ..``; the times are visited in increasing order, so the cursor mostly reads forward."""
     order = np.argsort(times, kind="stable").astype(np.int64)
-    return _run(0, 1, 0.0, times, order, True, *out, *tables, *state)
+    return _run(0, 1, 0.0, times, order, True, True, *out, *tables, *state)
 
 
 def raise_for(err: int, clip: CompressedClip, instance: int) -> None:
