@@ -30,6 +30,7 @@ def _register() -> None:
     # Each command module adds its commands to `app` or `bench_app` (loligo.cli.apps) when imported.
     from loligo.cli import (  # noqa: F401
         bench_jobs,
+        bench_runtime,
         bench_serialize,
         bench_sjson,
         clips,
