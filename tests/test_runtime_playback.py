@@ -8,14 +8,18 @@ import math
 
 import numpy as np
 import pytest
+from conftest import DATA
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from runtime_clips import CASES, allocations, assert_pose, case_id, compressed
 
+from loligo.anim.clip import Clip
+from loligo.anim.offline.compress import compress
 from loligo.anim.runtime.compressed_clip import CompressedClip
 from loligo.anim.runtime.cursor import advance_range
 from loligo.anim.runtime.layout import BITSQUID, GRID, SPARSE
 from loligo.anim.runtime.playback import Playback, pose_buffers
+from loligo.bench.compression_bench import shared_clip
 
 RATES = (24.0, 30.0, 60.0, 144.0)
 
@@ -187,3 +191,17 @@ def test_caller_buffers_are_checked(clip_of):
         Playback(clip, out=(rot, np.zeros((b, 6), np.float32)[:, :3], sc))
     player = Playback(clip, out=(rot, tr, sc))
     assert player.advance(0.1)[0] is rot
+
+
+@pytest.mark.parametrize("samples", [1, 5])
+def test_clips_without_animated_tracks_play_their_constant_pose(samples):
+    source = shared_clip(DATA, "acl", "127_14")
+    still = Clip(source.skeleton, source.sample_rate, *(np.repeat(a[:1], samples, axis=0) for a in
+                 (source.rotations, source.translations, source.scales)))  # fmt: skip
+    clip = compress(still)
+    assert clip.layout.num_tracks == 0
+    player = float64_player(clip, loop=True)
+    for dt in (0.1, 0.5, -0.2):
+        player.advance(dt)
+        assert 0.0 <= player.time <= clip.duration
+        assert_pose(player.pose(), clip.sample(player.time), f"{samples} samples at {player.time}")
