@@ -213,8 +213,6 @@ def run(
     bits_before = player.stream_bits_read
     sequential()
     stream_bytes = (player.stream_bits_read - bits_before) / 8 / n / frames
-    seq_1 = _best(sequential, repeats, on_step) / frames
-
     with JobSystem(threads=2) as jobs:
         grain = -(-n // 2)  # one chunk per thread: each call of the kernel costs a dispatch under the GIL
 
@@ -223,7 +221,11 @@ def run(
                 jobs.parallel_for(n, lambda a, b: player.advance(FRAME, a, b), grain=grain, name="runtime bench")
 
         two_threads()
-        seq_2 = _best(two_threads, repeats, on_step) / frames
+        # Interleaved, so that load from other processes falls on both alike.
+        seq_1 = seq_2 = float("inf")
+        for _ in range(repeats):
+            seq_1 = min(seq_1, _best(sequential, 1, on_step) / frames)
+            seq_2 = min(seq_2, _best(two_threads, 1, on_step) / frames)
 
     rng = np.random.default_rng(seed + 1)
     durations = np.array([scene.clips[c].duration for c in scene.clip])
