@@ -231,7 +231,7 @@ _NO_ORDER = np.zeros(0, np.int64)
 _TABLE_FIELDS = len(ClipTables._fields)
 
 
-@njit(nogil=True, cache=True, error_model="numpy")
+@njit(nogil=True, cache=True, error_model="numpy", _nrt=False)
 def _run(
     start: int,
     stop: int,
@@ -255,7 +255,9 @@ def _run(
     ``fresh``: the instance's state is not valid yet (place it from its jump frame). ``rest``: write the rest pose
     (default and constant sub-tracks) on every move, not only when the instance restarts at a jump frame. Returns ``(error code of the
     stream decoder, instance)``, ``(0, -1)`` when all went well. One flat function on purpose: a Numba call that
-    passes arrays costs two reference count updates per array, more than the work per track. ``arrays``: the
+    passes arrays costs two reference count updates per array, more than the work per track; and no reference
+    counting at all (``_nrt=False``: the kernel allocates nothing, its slices are views of arrays the caller holds),
+    which takes the cost of calling the stream decoder from about 500 to about 300 ns per block. ``arrays``: the
     fields of a :class:`ClipTables`, then of a :class:`CursorState` (flat: Numba types a tuple argument in
     Python on every call, but each array on its fast path).
     """
