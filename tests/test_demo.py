@@ -63,6 +63,10 @@ def test_table_and_trace_of_a_profiled_run(env: dict[str, str], tmp_path: Path) 
                 "bones per second", "threads used", f"{_expected_bones(env, 40)} bones"):  # fmt: skip
         assert row in done.stdout
     assert f"wrote {trace}" in done.stdout
+    # The shipped clips it played, each with its compiled size (the cache was filled by the fixture).
+    for clip in compiled_clips(env["LOLIGO_CACHE_DIR"]):
+        assert f"{clip.sizes()['compressed']:,}" in done.stdout and clip.source in done.stdout
+    assert done.stdout.count("from cache") == len(compiled_clips(env["LOLIGO_CACHE_DIR"]))
     events = load_chrome_trace(trace)
     assert _frame_markers(events) == 5
     names = [e["name"] for e in events if e["ph"] == "X"]

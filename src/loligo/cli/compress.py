@@ -16,17 +16,12 @@ from rich.table import Table
 
 from loligo.anim.clip import SUB_TRACKS
 from loligo.cli.apps import app, bench_app
+from loligo.cli.output import wide_console
 from loligo.errors import LoligoError
 
 UNIT_HELP = (
     "File unit of the input: a name (m, cm, mm, in, ft) or metres per file unit (0.056444). Default: the format's own."
 )
-
-
-def _wide_console() -> Console:
-    # The tables are wide: when the output is not a terminal (a file, a pipe) do not squeeze them to 80 columns.
-    console = Console()
-    return console if console.is_terminal else Console(width=220)
 
 
 def _output_for(path: Path, out_dir: Path | None) -> Path:
@@ -170,7 +165,7 @@ def _report(results: list[dict], as_json: bool) -> None:
         table.add_row("TOTAL", "", f"{raw:,}", f"{comp:,}", f"{sum(r['file_bytes'] for r in ok):,}",
                       f"{raw / comp:.2f}", f"{max(r['max_error_cm'] for r in ok):.5f}", "",
                       f"{sum(r['seconds'] for r in ok):.2f}")  # fmt: skip
-    _wide_console().print(table)
+    wide_console().print(table)
 
 
 @app.command("decompress")
@@ -294,7 +289,7 @@ def bench_compression(
     if as_json:
         typer.echo(json.dumps(result))
         return
-    console = _wide_console()
+    console = wide_console()
     for prof in profiles:
         table = Table(title=f"profile {prof}: error {result['error_cm']:g} cm, shell {result['shell_cm']:g} cm")
         for col in ("clip", "bones", "samples", "raw", "ours", "with names", "ratio", "max cm", "p99 cm", "s",

@@ -16,13 +16,15 @@ from loligo import profiler
 from loligo.anim.runtime import CompressedClip
 from loligo.bench import crowd_bench
 from loligo.cli.apps import app, bench_app
+from loligo.cli.output import wide_console
 from loligo.data import cache_dir, compiled_clips
 from loligo.engine.crowd import run_crowd
 from loligo.errors import LoligoError
 
 
-def _shipped_clips(progress: Progress) -> list[CompressedClip]:
-    """The shipped clips, compressing the ones not cached yet under a progress bar."""
+def _shipped_clips(progress: Progress, compressed_now: set[str] | None = None) -> list[CompressedClip]:
+    """The shipped clips, compressing the ones not cached yet under a progress bar (their names are added to
+    ``compressed_now``)."""
     task = None
 
     def on_compress(name: str, done: int, to_do: int) -> None:
@@ -30,8 +32,25 @@ def _shipped_clips(progress: Progress) -> list[CompressedClip]:
         if task is None:
             task = progress.add_task(f"first run: compressing the shipped clips into {cache_dir()}", total=to_do)
         progress.update(task, completed=done, description=f"compressing {name}" if name else "compressed")
+        if name and compressed_now is not None:
+            compressed_now.add(name)
 
     return compiled_clips(on_compress=on_compress)
+
+
+def _clips_table(clips: list[CompressedClip], compressed_now: set[str]) -> Table:
+    """What the crowd plays: each shipped clip's size raw (ACL's count) and compiled, and where it came from."""
+    table = Table(title=f"shipped clips (default profile, {clips[0].threshold * 100:g} cm bound)")
+    for name in ("clip", "source", "bones", "samples", "raw bytes", ".lanim bytes", "ratio", "loaded"):
+        table.add_column(name, justify="left" if name in ("clip", "source", "loaded") else "right")
+    for c in clips:
+        raw = 40 * len(c.bone_names) * c.num_samples
+        packed = c.sizes()["compressed"]
+        table.add_row(
+            c.name, c.source, str(len(c.bone_names)), f"{c.num_samples} at {c.sample_rate:g} Hz", f"{raw:,}",
+            f"{packed:,}", f"{raw / packed:.1f} : 1", "compressed now" if c.name in compressed_now else "from cache",
+        )  # fmt: skip
+    return table
 
 
 @app.command("demo")
@@ -58,9 +77,10 @@ def demo(
     # Ctrl-C ends the run after the current frame: the table and the trace still cover every frame run.
     stop = threading.Event()
     previous = signal.signal(signal.SIGINT, lambda *_: stop.set())
+    compressed_now: set[str] = set()
     try:
         with Progress(console=Console(stderr=True), transient=True) as progress:
-            clips = _shipped_clips(progress)
+            clips = _shipped_clips(progress, compressed_now)
             with profiler.session(port=profile_port, trace_path=profile) as run:
                 if run.port is not None:
                     print(f"profiler stream on 127.0.0.1:{run.port}", flush=True)  # scripts and tests read this
@@ -75,6 +95,8 @@ def demo(
     if as_json:
         typer.echo(json.dumps(summary))
         return
+    console = wide_console()
+    console.print(_clips_table(clips, compressed_now))
     table = Table(
         title=f"crowd: {summary['characters']} characters, {summary['bones']} bones, "
         f"{summary['frames']} frames, {summary['threads']} threads"
@@ -90,7 +112,7 @@ def demo(
     ):
         table.add_row(label, "no frames" if summary[key] is None else fmt.format(summary[key]))
     table.add_row("threads used", str(summary["threads"]))
-    Console().print(table)
+    console.print(table)
     if profile:
         typer.echo(f"wrote {profile}")
 
