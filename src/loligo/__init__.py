@@ -8,10 +8,24 @@ from loligo.errors import CompressionError, FormatError, LoligoError
 
 __version__ = "0.1.0"
 
-__all__ = ["CompressedClip", "CompressionError", "FormatError", "LoligoError", "__version__", "compress"]
+# Imported on first use, so that `import loligo` stays light (NumPy and Numba load only when needed).
+_LAZY = {
+    "Clip": "loligo.anim",
+    "Skeleton": "loligo.anim",
+    "measure_error": "loligo.anim",
+    "load_clip": "loligo.io",
+    "load_clips": "loligo.io",
+    "save_clip": "loligo.io",
+    "compress": "loligo.anim.offline",
+    "CompressedClip": "loligo.anim.runtime",
+    "Playback": "loligo.anim.runtime.playback",
+    "BatchPlayer": "loligo.anim.runtime.batch",
+    "sample_many": "loligo.anim.runtime.batch",
+    "JobSystem": "loligo.jobs",
+    "World": "loligo.engine",
+}
 
-# Imported on first use, so that `import loligo` stays light (the compressor pulls in Numba).
-_LAZY = {"compress": "loligo.anim.offline", "CompressedClip": "loligo.anim.runtime"}
+__all__ = ["CompressionError", "FormatError", "LoligoError", "__version__", *_LAZY]
 
 
 def __getattr__(name: str):
