@@ -30,17 +30,24 @@ _MESSAGES = {
 
 
 @njit(nogil=True, cache=True)
+def _bits(stream, pos, width):
+    """:func:`read_bits` at an unsigned position: Numba then indexes the buffer without its negative-index
+    fix-up, so LLVM merges the eight byte loads into one (about half the cost of a key)."""
+    return read_bits(stream, np.uint64(pos), width)
+
+
+@njit(nogil=True, cache=True)
 def _read_range(stream, nbits, pos, j, n_fields, len_bits, range_bits, qmin, seg_bits, seg_base):
     """A segment's range record (per component: bits per key, smallest index); returns ``(pos, error code)``."""
     for c in range(n_fields[j]):
         if pos + len_bits[j, c] + range_bits[j, c] > nbits:
             return pos, ERR_TRUNCATED
-        b = read_bits(stream, pos, len_bits[j, c])
+        b = _bits(stream, pos, len_bits[j, c])
         pos += len_bits[j, c]
         if b > range_bits[j, c]:
             return pos, ERR_SEGMENT
         seg_bits[j, c] = b
-        seg_base[j, c] = qmin[j, c] + read_bits(stream, pos, range_bits[j, c])
+        seg_base[j, c] = qmin[j, c] + _bits(stream, pos, range_bits[j, c])
         pos += range_bits[j, c]
     return pos, 0
 
@@ -86,7 +93,7 @@ def decode_blocks(
                         if cur_seg[j] + 1 >= n_seg or pos + SEGMENT > nbits:
                             return pos, ERR_TRUNCATED
                         cur_seg[j] += 1
-                        mask = read_bits(stream, pos, SEGMENT)
+                        mask = _bits(stream, pos, SEGMENT)
                         pos += SEGMENT
                         if mask:
                             pos, err = _read_range(stream, nbits, pos, j, n_fields, len_bits, range_bits, qmin,
@@ -107,7 +114,7 @@ def decode_blocks(
                         need += field_bits[j, c]
                     if pos + need > nbits:
                         return pos, ERR_TRUNCATED
-                    t = read_bits(stream, pos, time_bits[j])
+                    t = _bits(stream, pos, time_bits[j])
                     pos += time_bits[j]
                 if enc != GRID:
                     if (k == 0 and t != 0) or (k > 0 and t <= key_time[off + ((k - 1) & slot)]) or t > num_samples - 1:
@@ -117,13 +124,13 @@ def decode_blocks(
                 key_time[off + (k & slot)] = t
                 if enc == BITSQUID:
                     for c in range(n_fields[j]):
-                        key_fields[off + (k & slot), c] = read_bits(stream, pos, field_bits[j, c])
+                        key_fields[off + (k & slot), c] = _bits(stream, pos, field_bits[j, c])
                         pos += field_bits[j, c]
                 else:
                     for c in range(n_fields[j]):
                         if pos + seg_bits[j, c] > nbits:
                             return pos, ERR_TRUNCATED
-                        key_fields[off + (k & slot), c] = seg_base[j, c] + read_bits(stream, pos, seg_bits[j, c])
+                        key_fields[off + (k & slot), c] = seg_base[j, c] + _bits(stream, pos, seg_bits[j, c])
                         pos += seg_bits[j, c]
                 bits_used[j, 1] += pos - start
                 next_key[j] = k + 1
