@@ -20,7 +20,7 @@ from loligo.anim.runtime.bits import padded
 from loligo.anim.runtime.compressed_clip import CompressedClip
 from loligo.anim.runtime.decode import rest_pose
 from loligo.anim.runtime.formats import BITSQUID_QUAT_BITS, BITSQUID_VECTOR_BITS, BITSQUID_VECTOR_RANGE
-from loligo.anim.runtime.hermite import segment_weights
+from loligo.anim.runtime.hermite import segment_weights, unit_segment_weights
 from loligo.anim.runtime.jumps import SNAPSHOT_KEYS
 from loligo.anim.runtime.layout import BITSQUID, GRID, MAX_FIELDS, SEGMENT, SPARSE
 from loligo.anim.runtime.stream import _MESSAGES, decode_blocks
@@ -358,6 +358,8 @@ def _run(
                 tr[o0 + b, k] = tb.rest_translations[b0 + b, k]
                 sc[o0 + b, k] = tb.rest_scales[b0 + b, k]
         val = st.scratch[i]
+        grid_seg = -1
+        gm = ga = gb = gp = 0.0
         for j in range(t1 - t0):
             tj = t0 + j
             sj = s0 + j
@@ -401,7 +403,13 @@ def _run(
             r1 = w0 + ((seg + 1) & mask)
             rp = w0 + ((seg + 2) & mask)
             kt = st.key_time
-            wm, wa, wb, wp = segment_weights(kt[rm], kt[r0], kt[r1], kt[rp], x, has_m, has_p)
+            if tb.encoding[tj] == GRID:  # keys one sample apart, and the same segment and key count on every
+                if seg != grid_seg:  # GRID track of the instance: one division-free set of weights for all
+                    grid_seg = seg
+                    gm, ga, gb, gp = unit_segment_weights(x - seg, has_m, has_p)
+                wm, wa, wb, wp = gm, ga, gb, gp
+            else:
+                wm, wa, wb, wp = segment_weights(kt[rm], kt[r0], kt[r1], kt[rp], x, has_m, has_p)
             kv = st.key_values
             if rotation:  # neighbours into the hemisphere of D_i, as hermite4 does
                 d1 = dm = dp = 0.0

@@ -122,3 +122,31 @@ def segment_weights(
         w1 += b / dt
         w0 -= b / dt
     return wm, w0, w1, wp
+
+
+@njit(nogil=True, cache=True, error_model="numpy")
+def unit_segment_weights(u: float, has_m: bool, has_p: bool) -> tuple[float, float, float, float]:
+    """:func:`segment_weights` for points one sample apart (``t_{i-1}, t_i, t_{i+1}, t_{i+2} = t - 1, t, t + 1,
+    t + 2``, a GRID track) at ``u = x - t_i``: no division left, and the same floats (its divisions are by 1 and
+    2, exact)."""
+    u2 = u * u
+    u3 = u2 * u
+    w0 = 2.0 * u3 - 3.0 * u2 + 1.0
+    w1 = -2.0 * u3 + 3.0 * u2
+    a = u3 - 2.0 * u2 + u
+    b = u3 - u2
+    wm = 0.0
+    wp = 0.0
+    if has_m:
+        wm = -a * 0.5
+        w1 -= wm
+    else:
+        w1 += a
+        w0 -= a
+    if has_p:
+        wp = b * 0.5
+        w0 -= wp
+    else:
+        w1 += b
+        w0 -= b
+    return wm, w0, w1, wp
