@@ -361,15 +361,15 @@ def _run(
         grid_seg = -1
         gm = ga = gb = gp = 0.0
         for j in range(t1 - t0):
-            tj = t0 + j
-            sj = s0 + j
-            w0 = WINDOW * sj
+            tj = np.uint64(t0 + j)  # unsigned rows: Numba indexes without its negative-index fix-up (a compare
+            sj = np.uint64(s0 + j)  # and a select per access), about 5 % of the kernel
+            w0 = np.uint64(WINDOW) * sj
             hi = st.next_key[sj]
             lo = max(st.first_key[sj], hi - WINDOW)
             rotation = tb.sub_track[tj] == 0
             # Values of the keys read since the last evaluation (as decode.key_values; only the last WINDOW).
             for k in range(max(st.valued[sj], lo), hi):
-                r = w0 + (k & mask)
+                r = w0 + np.uint64(k & mask)
                 if tb.encoding[tj] != BITSQUID:
                     step = tb.step[tj]
                     for e in range(tb.n_fields[tj]):
@@ -394,14 +394,14 @@ def _run(
             st.valued[sj] = hi
             seg = lo
             for k in range(lo + 1, hi - 1):
-                if st.key_time[w0 + (k & mask)] <= x:
+                if st.key_time[w0 + np.uint64(k & mask)] <= x:
                     seg = k
             has_m = seg > 0
             has_p = seg + 2 < tb.n_keys[tj]
-            rm = w0 + ((seg - 1) & mask)
-            r0 = w0 + (seg & mask)
-            r1 = w0 + ((seg + 1) & mask)
-            rp = w0 + ((seg + 2) & mask)
+            rm = w0 + np.uint64((seg - 1) & mask)
+            r0 = w0 + np.uint64(seg & mask)
+            r1 = w0 + np.uint64((seg + 1) & mask)
+            rp = w0 + np.uint64((seg + 2) & mask)
             kt = st.key_time
             if tb.encoding[tj] == GRID:  # keys one sample apart, and the same segment and key count on every
                 if seg != grid_seg:  # GRID track of the instance: one division-free set of weights for all
@@ -431,7 +431,7 @@ def _run(
                 if has_p:
                     v += wp * kv[rp, e]
                 val[e] = v
-            bone = o0 + tb.bone[tj]
+            bone = np.uint64(o0 + tb.bone[tj])
             if rotation:  # normalise (a zero quaternion is the identity), then apply the track's reference
                 norm = math.sqrt(val[0] * val[0] + val[1] * val[1] + val[2] * val[2] + val[3] * val[3])
                 if norm > 0.0:
