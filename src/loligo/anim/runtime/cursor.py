@@ -372,11 +372,13 @@ def _run(
                 r = w0 + np.uint64(k & mask)
                 if tb.encoding[tj] != BITSQUID:
                     step = tb.step[tj]
-                    for e in range(tb.n_fields[tj]):
-                        st.key_values[r, e] = st.key_fields[r, e] * step
-                    if rotation and tb.drop_w[tj]:
-                        qx, qy, qz = st.key_values[r, 0], st.key_values[r, 1], st.key_values[r, 2]
+                    if rotation and tb.drop_w[tj]:  # three fields, w restored (in registers, not through memory)
+                        qx, qy, qz = st.key_fields[r, 0] * step, st.key_fields[r, 1] * step, st.key_fields[r, 2] * step
+                        st.key_values[r, 0], st.key_values[r, 1], st.key_values[r, 2] = qx, qy, qz
                         st.key_values[r, 3] = math.sqrt(max(0.0, 1.0 - (qx * qx + qy * qy + qz * qz)))
+                    else:
+                        for e in range(tb.n_fields[tj]):
+                            st.key_values[r, e] = st.key_fields[r, e] * step
                 elif rotation:  # smallest three
                     largest = st.key_fields[r, 0]
                     norm = 0.0
