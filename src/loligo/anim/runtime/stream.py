@@ -72,22 +72,37 @@ def decode_blocks(
         for j in range(encoding.shape[0]):
             off = key_offset[j]
             enc = encoding[j]
-            while next_key[j] < n_keys[j]:
+            if enc == GRID:  # key times are the indices: the keys up to f + 2 (block 0: 0, 1, 2; then one per block)
                 k = next_key[j]
-                # A GRID track's key times are its indices; the others' come from the key read two before.
-                if k > 2 and (k - 2 if enc == GRID else key_time[off + ((k - 2) & slot)]) > f:
-                    break
-                start = pos
-                if enc == GRID:
+                while k < n_keys[j] and k <= f + 2:
+                    start = pos
                     if k % SEGMENT == 0:
                         pos, err = _read_range(stream, nbits, pos, j, n_fields, len_bits, range_bits, qmin, seg_bits,
                                                seg_base)  # fmt: skip
                         if err:
+                            next_key[j] = k
                             return pos, err
                         bits_used[j, 0] += pos - start
                         start = pos
-                    t = k
-                elif enc == SPARSE:
+                    row = np.uint64(off + (k & slot))
+                    key_time[row] = k
+                    for c in range(n_fields[j]):
+                        if pos + seg_bits[j, c] > nbits:
+                            next_key[j] = k
+                            return pos, ERR_TRUNCATED
+                        key_fields[row, c] = seg_base[j, c] + _bits(stream, pos, seg_bits[j, c])
+                        pos += seg_bits[j, c]
+                    bits_used[j, 1] += pos - start
+                    k += 1
+                next_key[j] = k
+                continue
+            while next_key[j] < n_keys[j]:
+                k = next_key[j]
+                # SPARSE and BITSQUID key times come from the key read two before.
+                if k > 2 and key_time[off + ((k - 2) & slot)] > f:
+                    break
+                start = pos
+                if enc == SPARSE:
                     # Segment records (a 16-bit key mask, then the range if any key) come right before the next key.
                     while mask_left[j] == 0:
                         if cur_seg[j] + 1 >= n_seg or pos + SEGMENT > nbits:
@@ -116,11 +131,10 @@ def decode_blocks(
                         return pos, ERR_TRUNCATED
                     t = _bits(stream, pos, time_bits[j])
                     pos += time_bits[j]
-                if enc != GRID:
-                    if (k == 0 and t != 0) or (k > 0 and t <= key_time[off + ((k - 1) & slot)]) or t > num_samples - 1:
-                        return pos, ERR_TIME
-                    if k == n_keys[j] - 1 and t != num_samples - 1:
-                        return pos, ERR_TIME
+                if (k == 0 and t != 0) or (k > 0 and t <= key_time[off + ((k - 1) & slot)]) or t > num_samples - 1:
+                    return pos, ERR_TIME
+                if k == n_keys[j] - 1 and t != num_samples - 1:
+                    return pos, ERR_TIME
                 key_time[off + (k & slot)] = t
                 if enc == BITSQUID:
                     for c in range(n_fields[j]):
