@@ -102,10 +102,14 @@ def crowd(tmp_path: Path) -> Iterator:
 def test_live_view_of_the_crowd_shows_kernel_bars(page: Page, viewer, crowd, tmp_path: Path) -> None:
     port, trace, engine = crowd
     page.goto(viewer("--connect", f"127.0.0.1:{port}"))
-    page.wait_for_function(KERNEL_DRAWN, timeout=30_000)
+    page.wait_for_function(KERNEL_DRAWN, timeout=90_000)  # the first frame may wait for Numba to compile
     drawn_names = page.locator("#drawn-bars li").all_text_contents()
     assert {"AnimationPlayer::update", "SceneGraphManager::update", "scene_graph_kernel"} <= set(drawn_names)
     assert page.locator("#source").text_content() == f"live: 127.0.0.1:{port}"
+    # Which thread takes a job depends on timing; as frames keep streaming in, the worker's kernels show up.
+    page.wait_for_function(
+        "profilerView.find('animation_player_kernel').some(b => b.thread === 'loligo-worker-0')", timeout=60_000
+    )
     threads = {t["name"] for t in page.evaluate("profilerView.threads()")}
     assert {"MainThread", "loligo-worker-0"} <= threads
     # The player's ten kernel jobs run on the main thread (it helps while it waits) and on the worker.
@@ -175,7 +179,7 @@ def test_live_view_of_the_crowd_shows_kernel_bars(page: Page, viewer, crowd, tmp
     _, err = engine.communicate(timeout=60)
     assert engine.returncode == 0, err
     page.goto(viewer(str(trace)))
-    page.wait_for_function(KERNEL_DRAWN, timeout=30_000)
+    page.wait_for_function(KERNEL_DRAWN, timeout=90_000)  # the first frame may wait for Numba to compile
     assert page.locator("#source").text_content() == f"file: {trace}"
     assert page.locator("#follow-label").is_hidden()
     assert {"MainThread", "loligo-worker-0"} <= {t["name"] for t in page.evaluate("profilerView.threads()")}

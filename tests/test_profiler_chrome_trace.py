@@ -79,9 +79,11 @@ def test_trace_has_scopes_thread_names_and_cores_that_perfetto_reads(crowd: tupl
         assert isinstance(e["ts"], float | int) and isinstance(e["args"]["core"], int)
     names = {e["tid"]: e["args"]["name"] for e in events if e["ph"] == "M" and e["name"] == "thread_name"}
     assert {e["tid"] for e in scopes} <= set(names)
-    assert "loligo-worker-0" in set(names.values())
-    kernels = [e for e in scopes if e["name"] == "animation_player_kernel"]
     caller = threading.current_thread().name  # it runs kernel jobs too while it waits for them
+    # Which thread takes which job depends on timing (on a busy machine the caller may run them all), but every
+    # thread that recorded a scope is named, and by its real name.
+    assert caller in set(names.values()) and set(names.values()) <= {caller, "loligo-worker-0"}
+    kernels = [e for e in scopes if e["name"] == "animation_player_kernel"]
     assert len(kernels) == 10 * len(frames) and {names[e["tid"]] for e in kernels} <= {caller, "loligo-worker-0"}
     check_nesting(events)
     markers = [e for e in events if e["ph"] == "i"]
