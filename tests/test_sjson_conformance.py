@@ -4,10 +4,10 @@ unless they are valid SJSON (each such exception is listed below with its reason
 from __future__ import annotations
 
 import json
-import math
 
 import pytest
 from conftest import DATA
+from json_values import same_value
 
 from loligo import sjson
 from loligo.sjson.parser import parse
@@ -34,29 +34,6 @@ VALID_SJSON = {
 }
 
 
-def _same(a: object, b: object) -> bool:
-    """Equal values of equal types all the way down, -0.0 and 0.0 told apart (iterative: documents nest deep)."""
-    pending = [(a, b)]
-    while pending:
-        x, y = pending.pop()
-        if type(x) is not type(y):
-            return False
-        if isinstance(x, dict):
-            if list(x) != list(y):
-                return False
-            pending.extend((x[k], y[k]) for k in x)
-        elif isinstance(x, list):
-            if len(x) != len(y):
-                return False
-            pending.extend(zip(x, y, strict=True))
-        elif isinstance(x, float):
-            if x != y or math.copysign(1, x) != math.copysign(1, y):
-                return False
-        elif x != y:
-            return False
-    return True
-
-
 def test_the_suite_is_complete():
     kinds = [path.name[0] for path in CASES]
     assert (kinds.count("y"), kinds.count("n"), kinds.count("i")) == (95, 188, 35)
@@ -67,12 +44,12 @@ def test_the_suite_is_complete():
 def test_accepted_documents_read_as_json_reads_them(path):
     data = path.read_bytes()
     expected = json.loads(data)
-    assert _same(sjson.loads(data), expected)
+    assert same_value(sjson.loads(data), expected)
     # loads hands plain JSON to json itself; the SJSON paths must read it the same way.
     text = data.decode("utf-8")
-    assert _same(parse(text), expected)
+    assert same_value(parse(text), expected)
     json_text = to_json(text)
-    assert json_text is not None and _same(json.loads(json_text), expected)
+    assert json_text is not None and same_value(json.loads(json_text), expected)
 
 
 @pytest.mark.parametrize("path", [p for p in CASES if p.name.startswith("n_")], ids=lambda p: p.name)
@@ -99,4 +76,4 @@ def test_implementation_defined_documents_give_a_value_or_our_error(path):
             data.decode("utf-8")
         return
     expected = json.loads(data.decode("utf-8").removeprefix("\ufeff"))
-    assert _same(value, expected)
+    assert same_value(value, expected)

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import json
-import math
 
 from conftest import DATA
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from json_values import same_value
 
 from loligo import sjson
 from loligo.sjson.parser import parse
@@ -35,34 +35,11 @@ def json_values(huge_integers: bool) -> st.SearchStrategy:
     )
 
 
-def _same(a: object, b: object, ordered: bool = True) -> bool:
-    """Equal values of equal types all the way down, with -0.0 and 0.0 told apart (and dict order if ``ordered``)."""
-    pending = [(a, b)]
-    while pending:
-        x, y = pending.pop()
-        if type(x) is not type(y):
-            return False
-        if isinstance(x, dict):
-            if (list(x) if ordered else set(x)) != (list(y) if ordered else set(y)):
-                return False
-            pending.extend((x[k], y[k]) for k in x)
-        elif isinstance(x, list):
-            if len(x) != len(y):
-                return False
-            pending.extend(zip(x, y, strict=True))
-        elif isinstance(x, float):
-            if x != y or math.copysign(1, x) != math.copysign(1, y):
-                return False
-        elif x != y:
-            return False
-    return True
-
-
 @FAST
 @given(json_values(huge_integers=True), st.sampled_from(["\t", 2, 0]), st.booleans())
 def test_loads_of_dumps_is_the_value(value, indent, sort_keys):
     text = sjson.dumps(value, indent=indent, sort_keys=sort_keys)
-    assert _same(sjson.loads(text), value, ordered=not sort_keys)
+    assert same_value(sjson.loads(text), value, ordered=not sort_keys)
 
 
 @FAST
@@ -70,10 +47,10 @@ def test_loads_of_dumps_is_the_value(value, indent, sort_keys):
 def test_plain_json_reads_as_json_loads_reads_it(value, indent, ensure_ascii):
     text = json.dumps(value, indent=indent, ensure_ascii=ensure_ascii)
     expected = json.loads(text)
-    assert _same(sjson.loads(text), expected)
+    assert same_value(sjson.loads(text), expected)
     # loads hands plain JSON to json itself; the SJSON paths must read it the same way.
-    assert _same(parse(text), expected)
-    assert _same(json.loads(to_json(text)), expected)
+    assert same_value(parse(text), expected)
+    assert same_value(json.loads(to_json(text)), expected)
 
 
 # Token soup: fragments of SJSON, valid and invalid, glued with or without whitespace and comments.
@@ -105,9 +82,9 @@ def test_the_fast_path_agrees_with_the_exact_parser(text):
         except ValueError:
             continue
         assert expected is not REJECTED, f"fast path accepts what the parser rejects: {json_text!r}"
-        assert _same(fast, expected)
+        assert same_value(fast, expected)
     try:
-        assert _same(sjson.loads(text), expected)
+        assert same_value(sjson.loads(text), expected)
     except sjson.SJSONDecodeError:
         assert expected is REJECTED
 
@@ -162,4 +139,4 @@ def test_edited_clips_give_a_value_or_our_error(edits):
         value = sjson.loads(text)
     except sjson.SJSONDecodeError:
         return
-    assert _same(value, parse(text))
+    assert same_value(value, parse(text))
