@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 from typer.testing import CliRunner
 
 from loligo.bench import serialize_bench
@@ -15,9 +16,10 @@ def test_bench_reports_exact_round_trips_and_consistent_ratios() -> None:
     assert result["round_trips_exact"] is True
     assert result["array_bytes"] == 64 * 4096 and result["values"] == 2000
     a, s = result["arrays"], result["small"]
-    assert a["dumps_vs_copy"] == a["dumps_seconds"] / a["copy_seconds"]
-    assert a["loads_gb_per_s"] == result["array_bytes"] / 1e9 / a["loads_seconds"]
-    assert s["read_vs_struct"] == s["read_ns"] / s["struct_read_ns"]
+    # Ratios are derived from the timings (in another order of operations: approx, not ==).
+    assert a["dumps_vs_copy"] == pytest.approx(a["dumps_seconds"] / a["copy_seconds"])
+    assert a["loads_gb_per_s"] == pytest.approx(result["array_bytes"] / 1e9 / a["loads_seconds"])
+    assert s["read_vs_struct"] == pytest.approx(s["read_ns"] / s["struct_read_ns"])
     assert all(v > 0 for v in (*a.values(), *s.values()))
 
 
