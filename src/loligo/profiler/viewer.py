@@ -7,25 +7,15 @@ turns every frame into events as it arrives (reconnecting when the engine restar
 
 from __future__ import annotations
 
-import contextlib
-import json
 import threading
 from collections import deque
 from http import HTTPStatus
-from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
-from importlib import resources
 from typing import Any
-from urllib.parse import parse_qs, urlsplit
 
 from loligo.errors import FormatError, LoligoError
+from loligo.localhttp import LocalServer, Query, Reply, Route, json_reply, packaged, text_reply
 from loligo.profiler.chrome_trace import TraceEventWriter, load_chrome_trace
 from loligo.profiler.stream import frame_from_record, read_stream
-
-_STATIC_TYPES = {
-    "index.html": "text/html; charset=utf-8",
-    "viewer.js": "text/javascript; charset=utf-8",
-    "viewer.css": "text/css; charset=utf-8",
-}
 
 
 class EventStore:
@@ -121,67 +111,25 @@ class StreamRelay:
             self._stop.wait(self.retry_seconds)
 
 
-def _handler(store: EventStore) -> type[BaseHTTPRequestHandler]:
-    static = resources.files("loligo.profiler") / "static"
+def _events_route(store: EventStore) -> Route:
+    def events(query: Query) -> Reply:
+        try:
+            seq = int(query.get("since", ["0"])[0])
+            generation = int(query["generation"][0]) if "generation" in query else None
+        except ValueError:
+            return text_reply("since and generation must be integers", HTTPStatus.BAD_REQUEST)
+        return json_reply(store.since(seq, generation))
 
-    class Handler(BaseHTTPRequestHandler):
-        def log_message(self, format: str, *args: Any) -> None:  # noqa: A002 (the base class's name)
-            pass  # one line per poll would flood the terminal
-
-        def _send(self, body: bytes, content_type: str, status: HTTPStatus = HTTPStatus.OK) -> None:
-            self.send_response(status)
-            self.send_header("Content-Type", content_type)
-            self.send_header("Content-Length", str(len(body)))
-            self.send_header("Cache-Control", "no-store")
-            self.end_headers()
-            with contextlib.suppress(BrokenPipeError, ConnectionResetError):
-                self.wfile.write(body)
-
-        def do_GET(self) -> None:
-            url = urlsplit(self.path)
-            name = url.path.lstrip("/") or "index.html"
-            if name == "api/events":
-                query = parse_qs(url.query)
-                try:
-                    seq = int(query.get("since", ["0"])[0])
-                    generation = int(query["generation"][0]) if "generation" in query else None
-                except ValueError:
-                    self._send(b"since and generation must be integers", "text/plain", HTTPStatus.BAD_REQUEST)
-                    return
-                body = json.dumps(store.since(seq, generation), separators=(",", ":")).encode()
-                self._send(body, "application/json")
-            elif name in _STATIC_TYPES:
-                self._send((static / name).read_bytes(), _STATIC_TYPES[name])
-            else:
-                self._send(b"not found", "text/plain", HTTPStatus.NOT_FOUND)
-
-    return Handler
+    return events
 
 
-class ViewerServer:
+class ViewerServer(LocalServer):
     """Serve the page and ``store`` on ``host:port`` (port 0 picks a free one) from a background thread."""
 
     def __init__(self, store: EventStore, host: str = "127.0.0.1", port: int = 0) -> None:
-        try:
-            self._httpd = ThreadingHTTPServer((host, port), _handler(store))
-        except OSError as exc:
-            raise LoligoError(f"cannot serve the viewer on {host}:{port}: {exc.strerror or exc}") from None
-        self._httpd.daemon_threads = True
+        static = "loligo.profiler"
+        page = packaged(static, "static/index.html")
+        routes = {"/": page, "/index.html": page, "/api/events": _events_route(store)}
+        routes |= {f"/{name}": packaged(static, f"static/{name}") for name in ("viewer.js", "viewer.css")}
+        super().__init__(routes, host, port, what="the viewer")
         self.store = store
-        self._thread = threading.Thread(target=self._httpd.serve_forever, name="profiler-viewer", daemon=True)
-        self._thread.start()
-
-    @property
-    def url(self) -> str:
-        host, port = self._httpd.server_address[:2]
-        return f"http://{host}:{port}/"
-
-    def close(self) -> None:
-        self._httpd.shutdown()
-        self._httpd.server_close()
-
-    def __enter__(self) -> ViewerServer:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
