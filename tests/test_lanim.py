@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from conftest import DATA, ROOT
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -16,6 +17,7 @@ from loligo.anim.runtime import CompressedClip
 from loligo.anim.runtime.layout import BITSQUID, GRID, SPARSE
 from loligo.anim.skeleton import Skeleton
 from loligo.errors import LoligoError
+from loligo.io import load_clip
 from loligo.math.quat import quat_from_axis_angle
 
 
@@ -120,3 +122,21 @@ def test_damaged_parts_behind_a_valid_checksum_never_crash_the_decoder(sample_cl
         loaded.sample(1.9)
     except LoligoError as exc:
         assert "\n" not in str(exc)
+
+
+def test_a_lanim_remembers_the_source_file_format_and_unit():
+    clip = load_clip(DATA / "bvh" / "pybvh_bvh_test2.bvh", unit=0.056444)
+    packed = compress(clip, error=1e-3, source="pybvh_bvh_test2.bvh", source_format="bvh", source_unit=0.056444)
+    loaded = CompressedClip.from_bytes(packed.to_bytes())
+    assert (loaded.source, loaded.source_format, loaded.source_unit) == ("pybvh_bvh_test2.bvh", "bvh", 0.056444)
+
+
+def test_a_version_1_file_written_before_the_source_unit_still_loads():
+    # Written by the compressor of format version 1 (rigged_simple.gltf, default options).
+    old = CompressedClip.load(ROOT / "tests" / "data" / "rigged_simple-v1.lanim")
+    assert old.source == "rigged_simple.gltf" and (old.source_format, old.source_unit) == ("", 0.0)
+    fresh = compress(load_clip(DATA / "gltf" / "rigged_simple.gltf"))
+    assert old.decompress() == fresh.decompress()
+    # Saved again, it is a current file that keeps what it had.
+    again = CompressedClip.from_bytes(old.to_bytes())
+    assert again.source == "rigged_simple.gltf" and again.decompress() == fresh.decompress()

@@ -39,12 +39,13 @@ def compress_file(src: str, dst: str, error: float, shell: float, profile: str, 
     """Compress one file to ``dst``; a dict of figures, or ``{"input", "error"}`` if it could not be done."""
     from loligo.anim.error import measure_error
     from loligo.anim.offline import compress
-    from loligo.io import load_clip
+    from loligo.io import format_of, load_clip, unit_of
 
     try:
         clip = load_clip(src, unit=unit)
         start = time.perf_counter()
-        compressed = compress(clip, error=error, shell=shell, profile=profile, source=Path(src).name)
+        compressed = compress(clip, error=error, shell=shell, profile=profile, source=Path(src).name,
+                              source_format=format_of(src), source_unit=unit_of(src, unit))  # fmt: skip
         seconds = time.perf_counter() - start
         report = measure_error(clip, compressed.decompress(), shell=shell)
         compressed.save(dst)
@@ -175,14 +176,17 @@ def decompress_cmd(
     rate: float | None = typer.Option(
         None, "--rate", min=0.001, help="Sample rate in Hz of the output (default: the clip's own)."
     ),
-    unit: str | None = typer.Option(None, "--unit", help="File unit of the output (default: the format's own)."),
+    unit: str | None = typer.Option(
+        None, "--unit", help="File unit of the output (default: the source file's unit, stored in the .lanim)."
+    ),
 ) -> None:
     """Decode a .lanim clip and write it as an ordinary clip file."""
     from loligo.anim.runtime import CompressedClip
     from loligo.io import save_clip
 
-    clip = CompressedClip.load(src).decompress(rate)
-    save_clip(clip, output, unit=unit)
+    packed = CompressedClip.load(src)
+    clip = packed.decompress(rate)
+    save_clip(clip, output, unit=unit if unit is not None or not packed.source_unit else packed.source_unit)
     typer.echo(f"{output}: {clip.num_samples} samples at {clip.sample_rate:g} Hz, {clip.num_bones} bones")
 
 

@@ -60,11 +60,12 @@ def _cache_key(source: bytes) -> str:
 def _compile(shipped: ShippedClip, path: Path) -> CompressedClip:
     # The compressor is imported here only: playing clips from the cache never needs it.
     from loligo.anim.offline import compress
-    from loligo.io import load_clips
+    from loligo.io import format_of, load_clips, unit_of
 
     (clip,) = load_clips(path, unit=shipped.unit)
     clip.name = shipped.stem
-    return compress(clip, error=ERROR, shell=SHELL, source=shipped.file_name)
+    return compress(clip, error=ERROR, shell=SHELL, source=shipped.file_name, source_format=format_of(path),
+                    source_unit=unit_of(path, shipped.unit))  # fmt: skip
 
 
 def compiled_clips(

@@ -30,13 +30,18 @@ def format_of(path: str | os.PathLike[str]) -> str:
     raise FormatError(f"unknown file type: expected one of {', '.join(FORMATS)}", source=str(path))
 
 
+def unit_of(path: str | os.PathLike[str], unit: str | float | None = None) -> float:
+    """Metres per file unit for ``path``: ``unit`` (a name or a number) or, if None, its format's default."""
+    return DEFAULT_UNITS[format_of(path)] if unit is None else parse_unit(unit)
+
+
 def load_clips(path: str | os.PathLike[str], unit: str | float | None = None, rate: float | None = None) -> list[Clip]:
     """Every clip in a file (glTF files may hold several animations; the others hold one).
 
     ``rate`` is the sample rate in Hz to resample keyframed formats (glTF) to; sampled formats ignore it.
     """
     fmt = format_of(path)
-    scale = DEFAULT_UNITS[fmt] if unit is None else parse_unit(unit)
+    scale = unit_of(path, unit)
     if not Path(path).is_file():
         raise FormatError("no such file", source=str(path))
     if fmt == "bvh":
@@ -67,7 +72,7 @@ def load_clip(path: str | os.PathLike[str], unit: str | float | None = None, rat
 def save_clip(clip: Clip, path: str | os.PathLike[str], unit: str | float | None = None) -> None:
     """Write ``clip`` in the format its file name says (``.bvh``, ``.acl.sjson``, ``.npz``), atomically."""
     fmt = format_of(path)
-    scale = DEFAULT_UNITS[fmt] if unit is None else parse_unit(unit)
+    scale = unit_of(path, unit)
     if fmt == "bvh":
         from loligo.io.bvh import write_bvh
 

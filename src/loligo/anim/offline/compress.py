@@ -33,7 +33,7 @@ def _per_bone(value: float | np.ndarray, n: int, what: str, positive: bool) -> n
 
 def assemble(
     clip: Clip, kinds: np.ndarray, constants: Constants, tracks: list[EncodedTrack], *, profile: str, threshold: float,
-    shell: float, jump_interval: float, source: str,
+    shell: float, jump_interval: float, source: str, source_format: str = "", source_unit: float = 0.0,
 ) -> CompressedClip:  # fmt: skip
     """Pack encoded tracks into a :class:`CompressedClip`."""
     header = write_header(clip.skeleton.parents, kinds, constants, tracks)
@@ -45,13 +45,13 @@ def assemble(
         shell=float(shell), jump_interval=float(jump_interval), header=header, stream=stream, stream_bits=nbits,
         jumps=jumps, bone_names=list(sk.names), bind_rotations=sk.bind_rotations.astype(np.float32),
         bind_translations=sk.bind_translations.astype(np.float32), bind_scales=sk.bind_scales.astype(np.float32),
-        name=clip.name, source=source,
+        name=clip.name, source=source, source_format=source_format, source_unit=float(source_unit),
     )  # fmt: skip
 
 
 def compress(
     clip: Clip, error: float | np.ndarray = 1e-4, shell: float | np.ndarray = 0.03, profile: str = "default",
-    jump_interval: float = 1.0, source: str = "",
+    jump_interval: float = 1.0, source: str = "", source_format: str = "", source_unit: float = 0.0,
 ) -> CompressedClip:  # fmt: skip
     """Compress ``clip``.
 
@@ -60,7 +60,9 @@ def compress(
     or one per bone ``(B,)``. ``profile="bitsquid"``: the BitSquid post's curve fitting and fixed formats, with
     ``error`` the local-space threshold per track (the object-space error it reaches is whatever the formats
     allow).
-    ``jump_interval``: seconds between jump frames. Raises :class:`CompressionError` if it cannot be done.
+    ``jump_interval``: seconds between jump frames. ``source``, ``source_format`` and ``source_unit`` (metres per
+    file unit) describe the file the clip came from; they are stored so that decompressing can write that unit back.
+    Raises :class:`CompressionError` if it cannot be done.
     """
     if profile not in PROFILES:
         raise CompressionError(f"unknown profile {profile!r}: expected one of {', '.join(PROFILES)}")
@@ -81,7 +83,7 @@ def compress(
     constants = encode_constants(clip, kinds, error, rot_lever, scale_lever)
     rotations = continuous_rotations(clip)
     options = {"profile": profile, "threshold": error, "shell": float(shells.max()), "jump_interval": jump_interval,
-               "source": source}  # fmt: skip
+               "source": source, "source_format": source_format, "source_unit": source_unit}  # fmt: skip
     if profile == "bitsquid":
         tracks = fit_bitsquid(clip, kinds, rotations, error, shells)
         return assemble(clip, kinds, constants, tracks, **options)

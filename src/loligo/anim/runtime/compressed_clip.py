@@ -20,7 +20,7 @@ from loligo.errors import FormatError
 from loligo.serialize import Archive, dumps, load, loads, save
 
 MAGIC = b"LANIM"
-VERSION = 1
+VERSION = 2  # 2 added the source's unit and format; version 1 files still load (both unknown)
 PROFILES = ("default", "bitsquid")
 
 
@@ -30,7 +30,9 @@ class CompressedClip:
     bits), the jump frames (``jumps``), and the skeleton's names and bind pose.
 
     Metadata: ``profile``, ``threshold`` and ``shell`` (metres) it was compressed with, ``sample_rate`` (Hz),
-    ``num_samples``, ``jump_interval`` (seconds), ``name`` and ``source`` (the file it came from).
+    ``num_samples``, ``jump_interval`` (seconds), ``name``, ``source`` (the file name it came from),
+    ``source_format`` (``bvh gltf acl npz``) and ``source_unit`` (metres per file unit of that file), so that a
+    decompressed file can be written back in the source's unit. Files of version 1 have neither: ``""`` and 0.0.
     """
 
     profile: str
@@ -49,6 +51,8 @@ class CompressedClip:
     bind_scales: np.ndarray
     name: str = ""
     source: str = ""
+    source_format: str = ""
+    source_unit: float = 0.0
 
     def serialize(self, ar: Archive) -> None:
         """Write or read every field (the layout of ``.lanim``), then check what was read."""
@@ -77,6 +81,11 @@ class CompressedClip:
         self.bind_scales = ar.array(self.bind_scales, dtype=np.float32, ndim=2)
         self.name = ar.str(self.name)
         self.source = ar.str(self.source)
+        if ar.version >= 2:
+            self.source_format = ar.str(self.source_format)
+            self.source_unit = ar.f64(self.source_unit)
+        elif ar.reading:
+            self.source_format, self.source_unit = "", 0.0
 
     def _check(self, source: str) -> None:
         def bad(msg: str) -> FormatError:
@@ -86,6 +95,8 @@ class CompressedClip:
             raise bad(f"unknown profile {self.profile!r}: expected one of {', '.join(PROFILES)}")
         if not (math.isfinite(self.sample_rate) and self.sample_rate > 0) or self.num_samples < 1:
             raise bad(f"sample rate {self.sample_rate} Hz and {self.num_samples} samples: expected positive values")
+        if not (math.isfinite(self.source_unit) and self.source_unit >= 0):
+            raise bad(f"source unit {self.source_unit} m: expected a positive number (or 0, unknown)")
         if self.stream_bits > 8 * len(self.stream):
             raise bad(f"stream of {len(self.stream)} bytes cannot hold {self.stream_bits} bits")
         b = len(self.bone_names)
