@@ -1,0 +1,1 @@
+"""Game scripts: one declaration of the engine's script interface, bound to Lua (LuaJIT) and to Python."""
