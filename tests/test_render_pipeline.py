@@ -132,7 +132,8 @@ def test_units_outside_the_frustum_are_culled(crowd: World) -> None:
     drawn = set(np.asarray(display.instances[1:, 15], np.int64).tolist())
     drawn_units = set(np.searchsorted(crowd.player.bone_offsets, sorted(drawn), side="right") - 1)
     planes = camera.frustum_planes()
+    centres = crowd.scene_graph.world[renderer.unit_centre, :, 3]  # each unit's pelvis
     margin = renderer.table.radius[renderer.scene.unit_model]
-    inside = np.all(roots @ planes[:, :3].T + planes[:, 3] >= -margin[:, None], axis=1)
+    inside = np.all(centres @ planes[:, :3].T + planes[:, 3] >= -margin[:, None], axis=1)
     assert drawn_units == set(np.flatnonzero(inside).tolist())
     assert 0 < len(drawn_units) < len(roots) / 2

@@ -65,7 +65,7 @@ class Camera:
 def framing(center: np.ndarray, radius: float, aspect: float, fov_y: float = 40.0, elevation: float = 28.0) -> Camera:
     """A camera that sees a sphere (``center``, ``radius`` metres) whole, from above at ``elevation`` degrees
     and a quarter turn round to one side."""
-    fit = radius / np.sin(np.radians(min(fov_y, fov_y * aspect) / 2.0))
+    fit = radius / np.tan(np.radians(min(fov_y, fov_y * aspect) / 2.0))
     e, a = np.radians(elevation), np.radians(35.0)
     direction = np.array([np.sin(a) * np.cos(e), np.sin(e), np.cos(a) * np.cos(e)])
     eye = np.asarray(center, dtype=np.float64) + direction * fit

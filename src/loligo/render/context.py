@@ -41,6 +41,7 @@ STATE_RECORD = np.dtype(
         ("view_proj", "<f4", (4, 4)),  # clip = view_proj @ world (row-major)
         ("eye", "<f4", (3,)),  # camera position, metres
         ("light", "<f4", (3,)),  # unit direction towards the light
+        ("fog_distance", "<f4"),  # metres from the eye where the fog reaches the clear colour
     ]
 )
 CLEAR_COLOR, CLEAR_DEPTH = 1, 2

@@ -28,6 +28,7 @@ class ModelTable:
     material: np.ndarray  # (m,)
     translucent: np.ndarray  # (m,) bool
     radius: np.ndarray  # (m,) metres
+    centre_bone: np.ndarray  # (m,) the bone (of a unit) its bounding sphere is centred on
     skinned: np.ndarray  # (m,) bool
     shape_start: np.ndarray  # (m + 1,)
     shape_bones: np.ndarray  # (S,)
@@ -53,6 +54,7 @@ class ModelTable:
             np.array([m.material for m in models], np.int64),
             np.array([MATERIALS[m.material - 1].translucent for m in models], bool),
             np.array([m.radius for m in models], np.float64),
+            np.array([m.centre_bone for m in models], np.int64),
             np.array([m.skinned for m in models], bool),
             starts([len(m.shapes) for m in models]),
             cat([m.shape_bones for m in models], np.int64, ()),
@@ -65,14 +67,14 @@ class ModelTable:
 
 @njit(nogil=True, cache=True)
 def cull_units(
-    world: np.ndarray, unit_offsets: np.ndarray, radius: np.ndarray, planes: np.ndarray, lo: int, hi: int,
+    world: np.ndarray, centres: np.ndarray, radius: np.ndarray, planes: np.ndarray, lo: int, hi: int,
     visible: np.ndarray,
 ) -> int:  # fmt: skip
-    """Units ``lo .. hi`` whose bounding sphere (first bone's position, ``radius (units,)``) meets the frustum
-    ``planes (6, 4)``, written to ``visible``; returns how many."""
+    """Units ``lo .. hi`` whose bounding sphere (centred on bone row ``centres[u]``, ``radius[u]`` metres)
+    meets the frustum ``planes (6, 4)``, written to ``visible``; returns how many."""
     n = 0
     for u in range(lo, hi):
-        b = unit_offsets[u]
+        b = centres[u]
         x, y, z, r = world[b, 0, 3], world[b, 1, 3], world[b, 2, 3], radius[u]
         inside = True
         for k in range(6):
@@ -137,6 +139,7 @@ class GatherInput:
     unit_model: np.ndarray
     unit_skin: np.ndarray
     unit_color: np.ndarray
+    unit_centre: np.ndarray  # (units,) bone row of each unit's bounding sphere centre
     unit_radius: np.ndarray
     table: ModelTable
     camera: Camera
@@ -149,7 +152,7 @@ def gather(job: GatherInput, context: RenderContext, lo: int, hi: int, viewport:
     t = job.table
     planes = job.camera.frustum_planes()
     visible = np.empty(hi - lo, np.int64)
-    visible = visible[: cull_units(job.world, job.unit_offsets, job.unit_radius, planes, lo, hi, visible)]
+    visible = visible[: cull_units(job.world, job.unit_centre, job.unit_radius, planes, lo, hi, visible)]
     if not len(visible):
         return 0
     models = job.unit_model[visible]
@@ -160,7 +163,7 @@ def gather(job: GatherInput, context: RenderContext, lo: int, hi: int, viewport:
     if t.skinned[models].any():
         skin_palette(job.world, visible, job.unit_model, job.unit_offsets, job.unit_skin, t.skinned, t.joint_start,
                      t.joint_bones, t.inverse_binds, job.skin)  # fmt: skip
-    centres = job.world[job.unit_offsets[visible], :, 3].astype(np.float64)
+    centres = job.world[job.unit_centre[visible], :, 3].astype(np.float64)
     distance = (centres - np.asarray(job.camera.eye)) @ job.camera.forward
     translucent = t.translucent[models]
     layer = np.where(translucent, job.layout.layer("translucent"), job.layout.layer("opaque"))

@@ -65,7 +65,7 @@ def box_geometry() -> Geometry:
         for sign in (-1.0, 1.0):
             n = np.zeros(3)
             n[axis] = sign
-            u, v = np.roll(np.eye(3), axis + 1, axis=0)[:2] * 0.5
+            u, v = np.eye(3)[(axis + 1) % 3] * 0.5, np.eye(3)[(axis + 2) % 3] * 0.5  # u x v = n: counter-clockwise
             if sign < 0:
                 u = -u
             base = len(positions)
@@ -85,44 +85,58 @@ def ground_geometry() -> Geometry:
 class Model:
     """Instances ``shapes (S, 3, 4)`` of ``mesh``, shape ``s`` riding on bone ``shape_bones[s]`` of the unit
     (skinned: the shape's vertices read the unit's skin palette instead, built from ``joint_bones (J,)`` and
-    ``inverse_binds (J, 3, 4)``). ``radius`` bounds the model around its unit's first bone (culling)."""
+    ``inverse_binds (J, 3, 4)``). ``radius`` bounds the model around its ``centre_bone`` (culling)."""
 
     mesh: int
     material: int
     shapes: np.ndarray
     shape_bones: np.ndarray
     radius: float
+    centre_bone: int = 0
     skinned: bool = False
     joint_bones: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int32))
     inverse_binds: np.ndarray = field(default_factory=lambda: np.zeros((0, 3, 4), np.float32))
 
 
-def bind_pose_world(skeleton: Skeleton) -> np.ndarray:
-    """Model-space matrices ``(B, 4, 4)`` of the bind pose."""
-    local = compose_matrices(skeleton.bind_rotations, skeleton.bind_translations, skeleton.bind_scales)
-    return forward_kinematics(local, skeleton.parents)
+Pose = tuple[np.ndarray, np.ndarray, np.ndarray]  # local rotations (B, 4), translations and scales (B, 3)
 
 
-def bone_boxes(skeleton: Skeleton, material: int = MATERIAL_IDS["character"]) -> Model:
-    """One box per parent-to-child segment of the bind pose (on the parent bone, as thick as a quarter of its
-    length within 2.5 .. 8 cm), and a small cube on each leaf bone (hands, feet, head tops)."""
+def centre_bone(skeleton: Skeleton) -> int:
+    """The first bone with more than one child (the pelvis of a humanoid), else the first bone: what the
+    character's bounding sphere follows (a root above it may be a placement the body wanders away from)."""
+    return next((b for b in range(skeleton.num_bones) if len(skeleton.children(b)) > 1), 0)
+
+
+def bone_boxes(skeleton: Skeleton, pose: Pose | None = None, material: int = MATERIAL_IDS["character"]) -> Model:
+    """One box per parent-to-child segment of ``pose`` (default: the bind pose; a clip's first frame is safer,
+    as some files' bind poses do not match their motion), on the parent bone, 30 % of its length across within
+    4 .. 11 cm; and a small cube on each leaf bone (hands, feet, head tops). A root with one child is a
+    placement, not a body part: no box joins it to its child."""
+    rotations, translations, scales = pose or (
+        skeleton.bind_rotations,
+        skeleton.bind_translations,
+        skeleton.bind_scales,
+    )
     shapes, bones = [], []
     for b, p in enumerate(skeleton.parents):
-        t = skeleton.bind_translations[b]
+        t = np.asarray(translations[b], np.float64)
         length = float(np.linalg.norm(t))
-        if p >= 0 and length > 0.01:
-            shapes.append(_segment_box(t, length, float(np.clip(0.25 * length, 0.025, 0.08))))
+        placement = p >= 0 and skeleton.parents[p] < 0 and len(skeleton.children(p)) == 1
+        if p >= 0 and length > 0.01 and not placement:
+            shapes.append(_segment_box(t, length, float(np.clip(0.3 * length, 0.04, 0.11))))
             bones.append(p)
     for b in range(skeleton.num_bones):
         if not skeleton.children(b):
             box = np.zeros((3, 4))
-            box[:, :3] = np.eye(3) * 0.07
+            box[:, :3] = np.eye(3) * 0.08
             shapes.append(box)
             bones.append(b)
-    world = bind_pose_world(skeleton)
-    reach = np.linalg.norm(world[:, :3, 3] - world[0, :3, 3], axis=1).max() if skeleton.num_bones else 0.0
+    centre = centre_bone(skeleton)
+    world = forward_kinematics(compose_matrices(np.asarray(rotations), np.asarray(translations), np.asarray(scales)),
+                               skeleton.parents)  # fmt: skip
+    reach = np.linalg.norm(world[:, :3, 3] - world[centre, :3, 3], axis=1).max() if skeleton.num_bones else 0.0
     return Model(BOX_MESH, material, np.array(shapes, np.float32).reshape(-1, 3, 4),
-                 np.array(bones, np.int32), float(reach) * 1.3 + 0.2)  # fmt: skip
+                 np.array(bones, np.int32), float(reach) * 1.3 + 0.2, centre)  # fmt: skip
 
 
 def _segment_box(t: np.ndarray, length: float, width: float) -> np.ndarray:

@@ -60,10 +60,10 @@ class Scene:
     def of_world(
         cls, world: World, models: dict[int, Model] | None = None, meshes: dict[int, Geometry] | None = None
     ) -> Scene:
-        """The scene of a :class:`World`: each clip's model is ``models[clip]`` if given, else its skeleton's
-        bone boxes; each unit gets a colour of its own."""
+        """The scene of a :class:`World`: each clip's model is ``models[clip]`` if given, else the bone boxes of
+        its first frame; each unit gets a colour of its own."""
         clips = world.player.clips
-        chosen = [(models or {}).get(i) or bone_boxes(c.skeleton) for i, c in enumerate(clips)]
+        chosen = [(models or {}).get(i) or bone_boxes(c.skeleton, c.sample(0.0)) for i, c in enumerate(clips)]
         unit_model = np.asarray(world.player.batch.clip_indices, np.int64)
         return cls(world.scene_graph, chosen, unit_model, unit_colors(len(unit_model)), dict(meshes or {}))
 
@@ -116,7 +116,7 @@ class Renderer:
         self.scene = scene
         self._own_jobs = jobs is None  # closed with the renderer
         self.jobs = jobs or JobSystem(1)
-        self.size = size
+        self.size = getattr(backend, "size", None) or size  # a back-end made for a size draws that size
         self.camera = camera
         self.gather_jobs = gather_jobs or 2 * self.jobs.threads
         self.build_jobs = build_jobs or 2 * self.jobs.threads
@@ -127,6 +127,7 @@ class Renderer:
         joints = np.diff(self.table.joint_start)[scene.unit_model]
         self.unit_skin = np.concatenate([[0], np.cumsum(joints)[:-1]]).astype(np.int64)
         self.skin = np.zeros((int(joints.sum()), 3, 4), np.float32)
+        self.unit_centre = scene.graph.unit_offsets[:-1] + self.table.centre_bone[scene.unit_model]
         self.times = RenderTimes()
         self.last: DisplayList | None = None
         self.backend = make_backend(backend, size) if isinstance(backend, str) else backend
@@ -146,7 +147,7 @@ class Renderer:
     def frame_camera(self) -> Camera:
         """A camera seeing every unit of the current frame (their first bones, with a margin)."""
         graph = self.scene.graph
-        roots = graph.world[graph.unit_offsets[:-1], :, 3].astype(np.float64)
+        roots = graph.world[self.unit_centre, :, 3].astype(np.float64)
         if not len(roots):
             return framing(np.zeros(3), 2.0, self.size[0] / self.size[1])
         lo, hi = roots.min(axis=0), roots.max(axis=0)
@@ -186,8 +187,8 @@ class Renderer:
             ctx.reset()
         self._setup(self.contexts[0], cam)
         job = GatherInput(scene.graph.world, scene.graph.unit_offsets, scene.unit_model, self.unit_skin,
-                          scene.unit_color, self.table.radius[scene.unit_model], self.table, cam, self.layout,
-                          self.skin)  # fmt: skip
+                          scene.unit_color, self.unit_centre, self.table.radius[scene.unit_model], self.table, cam,
+                          self.layout, self.skin)  # fmt: skip
         units = len(scene.unit_model)
         bounds = np.linspace(0, units, len(self.contexts)).astype(np.int64)
         scope = self.recorder.scope
@@ -205,6 +206,7 @@ class Renderer:
         state["viewport"], state["clear"], state["clear_flags"] = (0, 0, w, h), BACKGROUND, CLEAR_COLOR | CLEAR_DEPTH
         state["view_proj"], state["eye"] = cam.view_proj(), cam.eye
         state["light"] = np.asarray(LIGHT) / np.linalg.norm(LIGHT)
+        state["fog_distance"] = cam.far
         ctx.state(int(self.layout.pack(viewport=0)), state)
         ground = ctx.reserve_instances(1)
         extent = 2.0 * cam.far
