@@ -14,6 +14,7 @@ from loligo import profiler
 from loligo.errors import LoligoError
 from loligo.jobs import JobSystem
 from loligo.jobs.scheduler import Scope
+from loligo.math.kernels import rotation_scale
 
 
 @njit(nogil=True, cache=True, fastmath=True)
@@ -41,15 +42,7 @@ def scene_graph_kernel(
             x, y, z, w = rotations[b, 0], rotations[b, 1], rotations[b, 2], rotations[b, 3]
             sx, sy, sz = scales[b, 0], scales[b, 1], scales[b, 2]
             # Local [R S | t], column j of R scaled by s_j.
-            l00 = (one - two * (y * y + z * z)) * sx
-            l01 = two * (x * y - w * z) * sy
-            l02 = two * (x * z + w * y) * sz
-            l10 = two * (x * y + w * z) * sx
-            l11 = (one - two * (x * x + z * z)) * sy
-            l12 = two * (y * z - w * x) * sz
-            l20 = two * (x * z - w * y) * sx
-            l21 = two * (y * z + w * x) * sy
-            l22 = (one - two * (x * x + y * y)) * sz
+            l00, l01, l02, l10, l11, l12, l20, l21, l22 = rotation_scale(x, y, z, w, sx, sy, sz, one, two)
             tx, ty, tz = translations[b, 0], translations[b, 1], translations[b, 2]
             p = parents[b]
             # Scalar reads: a row view per bone costs more than the arithmetic.

@@ -33,6 +33,14 @@ from loligo.anim.runtime.formats import (
 from loligo.anim.runtime.hermite import eval_curve
 from loligo.anim.runtime.jumps import SNAPSHOT_KEYS
 from loligo.anim.runtime.layout import GRID, MAX_RANGE_BITS, SEGMENT, SPARSE
+from loligo.math.kernels import (
+    dequantize_unit,
+    largest_component,
+    qmul,
+    qnormalize,
+    quantize_unit,
+    unit_remainder,
+)
 from loligo.math.quat import make_continuous, quat_conj, quat_mul, quat_normalize
 
 DROP_W_MIN = 0.5  # w of the relative rotation above this everywhere (within 120 degrees): store x, y, z only
@@ -181,41 +189,28 @@ def decode_with_steps(
     return encoded, pose
 
 
-@njit(nogil=True, cache=True)
+@njit(inline="always")
 def _qmul(a, b, out):
-    out[0] = a[3] * b[0] + a[0] * b[3] + a[1] * b[2] - a[2] * b[1]
-    out[1] = a[3] * b[1] - a[0] * b[2] + a[1] * b[3] + a[2] * b[0]
-    out[2] = a[3] * b[2] + a[0] * b[1] - a[1] * b[0] + a[2] * b[3]
-    out[3] = a[3] * b[3] - a[0] * b[0] - a[1] * b[1] - a[2] * b[2]
+    out[0], out[1], out[2], out[3] = qmul(a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3])
 
 
-@njit(nogil=True, cache=True)
+@njit(inline="always")
 def _normalize(q):
-    n = np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    if n > 0.0:
-        for k in range(4):
-            q[k] /= n
-    else:
-        q[:] = 0.0
-        q[3] = 1.0
+    q[0], q[1], q[2], q[3] = qnormalize(q[0], q[1], q[2], q[3])
 
 
 @njit(nogil=True, cache=True)
 def _reference(mean, bits, out):
     """``smallest_three_decode(smallest_three_encode(mean))`` for one quaternion."""
-    idx = 0
-    for k in range(1, 4):
-        if abs(mean[k]) > abs(mean[idx]):
-            idx = k
+    idx = largest_component(mean[0], mean[1], mean[2], mean[3])
     sign = -1.0 if mean[idx] < 0.0 else 1.0
     top = float((1 << bits) - 1)
     total = 0.0
     for k in range(4):
         if k != idx:
-            v = min(max(mean[k] * sign * np.sqrt(2.0), -1.0), 1.0)
-            out[k] = (np.rint((v + 1.0) * 0.5 * top) / top * 2.0 - 1.0) * (1.0 / np.sqrt(2.0))
+            out[k] = dequantize_unit(quantize_unit(mean[k] * sign, top), top)
             total += out[k] * out[k]
-    out[idx] = np.sqrt(max(0.0, 1.0 - total))
+    out[idx] = unit_remainder(total)
 
 
 @njit(nogil=True, cache=True)
@@ -271,7 +266,7 @@ def _fast_pose(steps, tbone, tsub, rot, tr, sc, obj, raw_rot, raw_tr, raw_sc, ra
             ref_conj[0], ref_conj[1], ref_conj[2], ref_conj[3] = -ref[0], -ref[1], -ref[2], ref[3]
             w_sum, w_min = 0.0, np.inf
             for i in range(n_s):
-                _qmul(ref_conj, target[i].copy(), target[i])
+                _qmul(ref_conj, target[i], target[i])
                 w_sum += target[i, 3]
             flip = -1.0 if w_sum / n_s < 0.0 else 1.0
             for i in range(n_s):

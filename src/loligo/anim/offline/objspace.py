@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from loligo.math.kernels import rotation_scale
+
 
 @njit(nogil=True, cache=True)
 def _world_affine(rot, tr, sc, parents, s, world, needed):
@@ -16,15 +18,9 @@ def _world_affine(rot, tr, sc, parents, s, world, needed):
         if not needed[b]:
             continue
         x, y, z, w = rot[s, b, 0], rot[s, b, 1], rot[s, b, 2], rot[s, b, 3]
-        local[0, 0] = (1 - 2 * (y * y + z * z)) * sc[s, b, 0]
-        local[0, 1] = 2 * (x * y - w * z) * sc[s, b, 1]
-        local[0, 2] = 2 * (x * z + w * y) * sc[s, b, 2]
-        local[1, 0] = 2 * (x * y + w * z) * sc[s, b, 0]
-        local[1, 1] = (1 - 2 * (x * x + z * z)) * sc[s, b, 1]
-        local[1, 2] = 2 * (y * z - w * x) * sc[s, b, 2]
-        local[2, 0] = 2 * (x * z - w * y) * sc[s, b, 0]
-        local[2, 1] = 2 * (y * z + w * x) * sc[s, b, 1]
-        local[2, 2] = (1 - 2 * (x * x + y * y)) * sc[s, b, 2]
+        m = rotation_scale(x, y, z, w, sc[s, b, 0], sc[s, b, 1], sc[s, b, 2], 1.0, 2.0)
+        for k in range(9):
+            local[k // 3, k % 3] = m[k]
         for r in range(3):
             local[r, 3] = tr[s, b, r]
         p = parents[b]

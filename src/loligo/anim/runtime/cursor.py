@@ -19,12 +19,18 @@ from numba import njit
 from loligo.anim.runtime.bits import padded
 from loligo.anim.runtime.compressed_clip import CompressedClip
 from loligo.anim.runtime.decode import rest_pose
-from loligo.anim.runtime.formats import BITSQUID_QUAT_BITS, BITSQUID_VECTOR_BITS, BITSQUID_VECTOR_RANGE
+from loligo.anim.runtime.formats import (
+    BITSQUID_QUAT_BITS,
+    BITSQUID_VECTOR_RANGE,
+    BITSQUID_VECTOR_SPAN,
+    BITSQUID_VECTOR_TOP,
+)
 from loligo.anim.runtime.hermite import segment_weights, unit_segment_weights
 from loligo.anim.runtime.jumps import SNAPSHOT_KEYS
 from loligo.anim.runtime.layout import BITSQUID, GRID, MAX_FIELDS, SEGMENT, SPARSE
 from loligo.anim.runtime.stream import _MESSAGES, decode_blocks
 from loligo.errors import FormatError
+from loligo.math.kernels import dequantize_range, qmul, qnormalize, smallest_three_row, unit_remainder
 
 WINDOW = 4  # keys kept per track: a power of two (the stream decoder indexes rows with k & (WINDOW - 1))
 
@@ -218,11 +224,7 @@ def state_bytes(state: CursorState) -> int:
     return int(sum(a.nbytes for a in state))
 
 
-_INV_SQRT2 = 1.0 / math.sqrt(2.0)
 _QUAT_TOP = float((1 << BITSQUID_QUAT_BITS) - 1)
-_VECTOR_TOP = float((1 << BITSQUID_VECTOR_BITS) - 1)
-_VECTOR_SPAN = 2.0 * BITSQUID_VECTOR_RANGE
-_VECTOR_RANGE = float(BITSQUID_VECTOR_RANGE)
 Pose = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
@@ -375,24 +377,17 @@ def _run(
                     if rotation and tb.drop_w[tj]:  # three fields, w restored (in registers, not through memory)
                         qx, qy, qz = st.key_fields[r, 0] * step, st.key_fields[r, 1] * step, st.key_fields[r, 2] * step
                         st.key_values[r, 0], st.key_values[r, 1], st.key_values[r, 2] = qx, qy, qz
-                        st.key_values[r, 3] = math.sqrt(max(0.0, 1.0 - (qx * qx + qy * qy + qz * qz)))
+                        st.key_values[r, 3] = unit_remainder(qx * qx + qy * qy + qz * qz)
                     else:
                         for e in range(tb.n_fields[tj]):
                             st.key_values[r, e] = st.key_fields[r, e] * step
-                elif rotation:  # smallest three
-                    largest = st.key_fields[r, 0]
-                    norm = 0.0
-                    slot = 1
-                    for e in range(4):
-                        if e != largest:
-                            v = (st.key_fields[r, slot] / _QUAT_TOP * 2.0 - 1.0) * _INV_SQRT2
-                            st.key_values[r, e] = v
-                            norm += v * v
-                            slot += 1
-                    st.key_values[r, largest] = math.sqrt(max(0.0, 1.0 - norm))
+                elif rotation:
+                    smallest_three_row(st.key_fields, r, _QUAT_TOP, st.key_values, r)
                 else:
                     for e in range(3):
-                        st.key_values[r, e] = st.key_fields[r, e] / _VECTOR_TOP * _VECTOR_SPAN - _VECTOR_RANGE
+                        st.key_values[r, e] = dequantize_range(
+                            st.key_fields[r, e], BITSQUID_VECTOR_TOP, BITSQUID_VECTOR_SPAN, BITSQUID_VECTOR_RANGE
+                        )
             st.valued[sj] = hi
             seg = lo
             for k in range(lo + 1, hi - 1):
@@ -435,16 +430,9 @@ def _run(
                 val[e] = v
             bone = np.uint64(o0 + tb.bone[tj])
             if rotation:  # normalise (a zero quaternion is the identity), then apply the track's reference
-                norm = math.sqrt(val[0] * val[0] + val[1] * val[1] + val[2] * val[2] + val[3] * val[3])
-                if norm > 0.0:
-                    qx, qy, qz, qw = val[0] / norm, val[1] / norm, val[2] / norm, val[3] / norm
-                else:
-                    qx, qy, qz, qw = 0.0, 0.0, 0.0, 1.0
+                qx, qy, qz, qw = qnormalize(val[0], val[1], val[2], val[3])
                 ax, ay, az, aw = tb.reference[tj, 0], tb.reference[tj, 1], tb.reference[tj, 2], tb.reference[tj, 3]
-                rot[bone, 0] = aw * qx + ax * qw + ay * qz - az * qy
-                rot[bone, 1] = aw * qy - ax * qz + ay * qw + az * qx
-                rot[bone, 2] = aw * qz + ax * qy - ay * qx + az * qw
-                rot[bone, 3] = aw * qw - ax * qx - ay * qy - az * qz
+                rot[bone, 0], rot[bone, 1], rot[bone, 2], rot[bone, 3] = qmul(ax, ay, az, aw, qx, qy, qz, qw)
             elif tb.sub_track[tj] == 1:
                 tr[bone, 0], tr[bone, 1], tr[bone, 2] = val[0], val[1], val[2]
             else:

@@ -10,7 +10,9 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
+from loligo.math.kernels import dequantize_range, smallest_three_row, unit_remainder
 from loligo.math.quat import quat_mul, quat_normalize
 
 STEP_CODE_BITS = 16
@@ -21,9 +23,8 @@ BITSQUID_VECTOR_BITS = 16
 BITSQUID_VECTOR_RANGE = 10.0
 BITSQUID_TIME_BITS = 16
 
-_INV_SQRT2 = 1.0 / np.sqrt(2.0)
-# For each index of the largest component, the slots of the three stored ones (in increasing order).
-_OTHER_SLOTS = np.array([[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]])
+BITSQUID_VECTOR_TOP = float((1 << BITSQUID_VECTOR_BITS) - 1)
+BITSQUID_VECTOR_SPAN = 2.0 * BITSQUID_VECTOR_RANGE
 
 
 def step_from_code(code: int | np.ndarray) -> np.ndarray:
@@ -38,31 +39,38 @@ def grid_values(q: np.ndarray, step: float) -> np.ndarray:
 
 def restore_w(xyz: np.ndarray) -> np.ndarray:
     """Quaternions ``(n, 4)`` from their ``x, y, z (n, 3)`` with ``w >= 0`` restored from the unit length."""
-    w = np.sqrt(np.maximum(0.0, 1.0 - np.einsum("ij,ij->i", xyz, xyz)))
-    return np.concatenate((xyz, w[:, None]), axis=1)
+    xyz = np.ascontiguousarray(xyz, dtype=np.float64)
+    out = np.empty((xyz.shape[0], 4))
+    _restore_w(xyz, out)
+    return out
+
+
+@njit(nogil=True, cache=True)
+def _restore_w(xyz, out):
+    for i in range(xyz.shape[0]):
+        x, y, z = xyz[i, 0], xyz[i, 1], xyz[i, 2]
+        out[i, 0], out[i, 1], out[i, 2] = x, y, z
+        out[i, 3] = unit_remainder(x * x + y * y + z * z)
 
 
 def smallest_three_decode(fields: np.ndarray, bits: int) -> np.ndarray:
     """Quaternions ``(n, 4)`` from ``fields (n, 4)``: largest-component index, then the three others."""
-    fields = np.asarray(fields, dtype=np.int64)
-    top = float((1 << bits) - 1)
-    others = (fields[:, 1:4] / top * 2.0 - 1.0) * _INV_SQRT2
-    largest = np.sqrt(np.maximum(0.0, 1.0 - np.einsum("ij,ij->i", others, others)))
-    n = fields.shape[0]
-    q = np.empty((n, 4))
-    idx = fields[:, 0]
-    rows = np.arange(n)
-    q[rows, idx] = largest
-    slots = _OTHER_SLOTS[idx]
-    for k in range(3):
-        q[rows, slots[:, k]] = others[:, k]
-    return q
+    fields = np.ascontiguousarray(fields, dtype=np.int64)
+    out = np.empty((fields.shape[0], 4))
+    _smallest_three_rows(fields, float((1 << bits) - 1), out)
+    return out
+
+
+@njit(nogil=True, cache=True)
+def _smallest_three_rows(fields, top, out):
+    for i in range(fields.shape[0]):
+        smallest_three_row(fields, i, top, out, i)
 
 
 def bitsquid_vector_decode(fields: np.ndarray) -> np.ndarray:
     """Vectors ``(n, 3)`` from the post's 16-bit fields over -10..10."""
-    top = float((1 << BITSQUID_VECTOR_BITS) - 1)
-    return np.asarray(fields[:, :3], dtype=np.float64) / top * (2.0 * BITSQUID_VECTOR_RANGE) - BITSQUID_VECTOR_RANGE
+    values = np.asarray(fields[:, :3], dtype=np.float64)
+    return dequantize_range(values, BITSQUID_VECTOR_TOP, BITSQUID_VECTOR_SPAN, BITSQUID_VECTOR_RANGE)
 
 
 def finish_rotations(values: np.ndarray, reference: np.ndarray | None) -> np.ndarray:
