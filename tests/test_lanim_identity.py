@@ -1,8 +1,8 @@
 """What must not change while the code is restructured: the ``.lanim`` bytes written for every shared skeletal clip.
 
 The table is the SHA-256 of ``compress(clip, profile=..., error=...).to_bytes()`` as main wrote it before the
-restructuring (issue 11; .lanim version 2): a refactor that changes one byte fails here. A deliberate change of the format bumps
-its version and records the new digests with the reason in the commit.
+restructuring (issue 11; ``.lanim`` version 2): a refactor that changes one byte fails here. A deliberate change
+of the format bumps its version and records the new digests with the reason in the commit.
 """
 
 from __future__ import annotations
