@@ -36,6 +36,7 @@ def _register() -> None:
         clips,
         compress,
         demo,
+        library,
         profile,
     )
 
