@@ -31,7 +31,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
 
     if scheduler:
         try:
-            client = Client(scheduler, timeout="10s")
+            client = Client(scheduler, timeout="5s")
         except (OSError, TimeoutError, ValueError) as exc:
             raise LoligoError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
         try:
