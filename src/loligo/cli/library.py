@@ -11,7 +11,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
-from loligo.cli.apps import app
+from loligo.cli.apps import app, bench_app
 from loligo.cli.output import wide_console
 from loligo.library.run import RunSummary
 
@@ -215,3 +215,48 @@ def export_cmd(
     typer.echo(f"{out}: {len(results) - len(failed)} clips written as {fmt}")
     if failed:
         raise typer.Exit(2)
+
+
+@bench_app.command("dataset")
+def bench_dataset(
+    library: Path | None = typer.Option(
+        None, "--library", help="A library to read (default: compress the shared CMU BVH clips into a temporary one)."
+    ),  # fmt: skip
+    where: str | None = typer.Option(None, "--where", help="SQL filter on the catalogue (one hierarchy)."),
+    window: int = typer.Option(32, min=1, help="Frames per window."),
+    batch_size: int = typer.Option(64, "--batch-size", min=1, help="Windows per batch."),
+    batches: int = typer.Option(20, min=1, help="Random batches per timed repeat."),
+    repeats: int = typer.Option(5, min=1, help="Timed repeats (interleaved); the fastest of each reader is kept."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of the table."),
+) -> None:
+    """PoseDataset (1 and 2 threads, local and object space) against raw float32 .npz files read through
+    memory maps, on the same random windows: poses per second and bytes on disk."""
+    from loligo.bench import dataset_bench
+
+    with Progress(TextColumn("bench dataset: {task.description}"), console=Console(stderr=True), transient=True) as p:
+        task = p.add_task("start")
+        result = dataset_bench.run(library, where, window, batch_size, batches, repeats,
+                                   on_step=lambda what: p.update(task, description=what))  # fmt: skip
+    if as_json:
+        typer.echo(json.dumps(result))
+        return
+    met, targets = result["targets_met"], result["targets"]
+    table = Table(title=f"{result['clips']} clips, {result['bones']} bones, {result['frames']:,} frames; "
+                        f"{result['batches']} batches of {result['batch_size']} windows of {result['window']} frames "
+                        f"({result['cpu_count']} cores, load {result['load_average_before']:.1f} -> "
+                        f"{result['load_average_after']:.1f})")  # fmt: skip
+    for col in ("measure", "value", "target"):
+        table.add_column(col, justify="left" if col == "measure" else "right")
+    rows = [("raw .npz (memory-mapped) poses/s", f"{result['raw_poses_per_s']:,.0f}", "")]
+    rows += [(f"PoseDataset {space}, {t} thread{'s' if t > 1 else ''}, poses/s",
+              f"{result[f'{space}_poses_per_s_{t}_thread' + ('s' if t > 1 else '')]:,.0f}", "")
+             for space in ("local", "object") for t in (1, 2)]  # fmt: skip
+    rows += [("local 1 thread / raw", f"{result['speed_vs_raw_1_thread']:.2f}", ""),
+             ("local 2 threads / raw", f"{result['speed_vs_raw_2_threads']:.2f}",
+              f">= {targets['speed_vs_raw_2_threads']} {'met' if met['speed_vs_raw_2_threads'] else 'NOT met'}"),
+             ("raw .npz bytes", f"{result['raw_npz_bytes']:,}", ""), (".lanim bytes", f"{result['lanim_bytes']:,}", ""),
+             ("smaller on disk", f"{result['disk_ratio']:.1f}x",
+              f">= {targets['disk_ratio']:g}x {'met' if met['disk_ratio'] else 'NOT met'}")]  # fmt: skip
+    for row in rows:
+        table.add_row(*row)
+    wide_console().print(table)

@@ -463,11 +463,13 @@ def seek_range(tables: ClipTables, state: CursorState, times: np.ndarray, start:
     return _run(start, stop, 0.0, times, _NO_ORDER, False, rest, *out, *tables, *state)
 
 
-def sample_times(tables: ClipTables, state: CursorState, times: np.ndarray, out: Pose) -> tuple[int, int]:
-    """Poses of instance 0 (a fresh state) at ``times (M,)`` s into ``out`` ``(M * B, 4|3|3)``, pose ``m`` in rows
-    ``m * B ..``; the times are visited in increasing order, so the cursor mostly reads forward."""
+def sample_times(tables: ClipTables, state: CursorState, times: np.ndarray, out: Pose, instance: int = 0
+                 ) -> tuple[int, int]:  # fmt: skip
+    """Poses of ``instance`` (placed again from its jump frame) at ``times (M,)`` s into ``out`` ``(M * B, 4|3|3)``,
+    pose ``m`` in rows ``m * B ..``; the times are visited in increasing order, so the cursor mostly reads forward.
+    Different instances may be sampled on different threads at once."""
     order = np.argsort(times, kind="stable").astype(np.int64)
-    return _run(0, 1, 0.0, times, order, True, True, *out, *tables, *state)
+    return _run(instance, instance + 1, 0.0, times, order, True, True, *out, *tables, *state)
 
 
 def raise_for(err: int, clip: CompressedClip, instance: int) -> None:
