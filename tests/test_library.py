@@ -18,7 +18,7 @@ import pytest
 from conftest import DATA
 
 import loligo
-from loligo.io import load_clip
+from loligo.io import format_of, load_clip, unit_of
 from loligo.library.catalogue import CATALOGUE_NAME, Catalogue
 from loligo.library.run import compress_library, dask_client, plan, verify_library
 from loligo.library.tree import Settings
@@ -48,7 +48,8 @@ def expected_bytes(src: Path, settings: Settings = Settings()) -> dict[str, byte
     for path in sorted(src.rglob("*")):
         rel = path.relative_to(src).as_posix()
         if path.suffix in (".sjson", ".gltf") and rel != BAD:
-            packed = loligo.compress(load_clip(path), error=settings.error_m, shell=settings.shell_m, source=path.name)
+            packed = loligo.compress(load_clip(path), error=settings.error_m, shell=settings.shell_m, source=path.name,
+                                     source_format=format_of(path), source_unit=unit_of(path))  # fmt: skip
             out[rel + ".lanim"] = packed.to_bytes()
     return out
 

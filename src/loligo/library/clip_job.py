@@ -25,13 +25,14 @@ def compress_clip(src: str, dst: str, settings: Settings) -> dict:
     """
     import loligo
     from loligo.anim.error import measure_error
-    from loligo.io import format_of, load_clip
+    from loligo.io import format_of, load_clip, unit_of
 
     start = time.perf_counter()
     try:
         clip = load_clip(src, unit=settings.unit)
         packed = loligo.compress(clip, error=settings.error_m, shell=settings.shell_m, profile=settings.profile,
-                                 source=Path(src).name)  # fmt: skip
+                                 source=Path(src).name, source_format=format_of(src),
+                                 source_unit=unit_of(src, settings.unit))  # fmt: skip
         Path(dst).parent.mkdir(parents=True, exist_ok=True)
         packed.save(dst)
         written = loligo.CompressedClip.load(dst)
@@ -63,14 +64,15 @@ def verify_clip(src: str, lanim: str, settings: Settings, bound_m: float) -> dic
 
 
 def export_clip(lanim: str, out: str) -> dict:
-    """Decode ``lanim`` at its own rate and write it as ``out`` (.npz, .acl.sjson or .bvh, the format's own
-    unit), atomically: ``{"bytes"}`` or ``{"error"}``."""
+    """Decode ``lanim`` at its own rate and write it as ``out`` (.npz, .acl.sjson or .bvh, in the source file's
+    unit when the file records it), atomically: ``{"bytes"}`` or ``{"error"}``."""
     import loligo
     from loligo.io import save_clip
 
     try:
         Path(out).parent.mkdir(parents=True, exist_ok=True)
-        save_clip(loligo.CompressedClip.load(lanim).decompress(), out)
+        packed = loligo.CompressedClip.load(lanim)
+        save_clip(packed.decompress(), out, unit=packed.source_unit or None)
         return {"bytes": Path(out).stat().st_size}
     except Exception as exc:  # noqa: BLE001 - reported per file
         return {"error": _one_line(exc)}
