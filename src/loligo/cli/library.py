@@ -260,3 +260,39 @@ def bench_dataset(
     for row in rows:
         table.add_row(*row)
     wide_console().print(table)
+
+
+@bench_app.command("library")
+def bench_library(
+    copies: int = typer.Option(50, min=1, help="Copies of the shared clips in the synthetic library."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of the tables."),
+) -> None:
+    """`loligo library compress` on the shared clips and on a synthetic library (the shared clips copied N times
+    into a temporary tree) with 1 and 2 local workers and an external scheduler with 2 workers; per-item costs."""
+    from loligo.bench import library_bench
+
+    with Progress(TextColumn("bench library: {task.description}"), TimeElapsedColumn(),
+                  console=Console(stderr=True), transient=True) as p:  # fmt: skip
+        task = p.add_task("start")
+        result = library_bench.run(copies, on_step=lambda what: p.update(task, description=what))
+    if as_json:
+        typer.echo(json.dumps(result))
+        return
+    table = Table(title=f"loligo library compress ({result['cpu_count']} cores, load "
+                        f"{result['load_average_before']:.1f} -> {result['load_average_after']:.1f})")  # fmt: skip
+    for col in ("tree", "workers", "clips", "source MB", "raw MB", "start s", "work s", "wall s", "clips/s",
+                "source MB/s", "raw MB/s", "speed-up", "worker peak RSS MB"):  # fmt: skip
+        table.add_column(col, justify="left" if col == "tree" else "right")
+    base: dict[str, float] = {}
+    for r in result["runs"]:
+        base.setdefault(r["tree"], r["clips_per_s"])
+        table.add_row(r["tree"], f"{r['workers']} {r['scheduler']}", str(r["clips"]), f"{r['source_mb']:.1f}",
+                      f"{r['raw_mb']:.1f}", f"{r['start_s']:.1f}", f"{r['work_s']:.1f}", f"{r['wall_s']:.1f}",
+                      f"{r['clips_per_s']:.2f}", f"{r['source_mb_per_s']:.2f}", f"{r['raw_mb_per_s']:.2f}",
+                      f"{r['clips_per_s'] / base[r['tree']]:.2f}x",
+                      " / ".join(f"{m:.0f}" for m in r["worker_peak_rss_mb"]))  # fmt: skip
+    console = wide_console()
+    console.print(table)
+    o = result["overheads"]
+    console.print(f"per item: catalogue row {o['catalogue_row_ms']:.3f} ms, empty Dask task {o['empty_task_ms']:.2f} ms "
+                  f"({o['tasks_per_s']:.0f} tasks/s), SHA-256 {o['hash_mb_per_s']:.0f} MB/s")  # fmt: skip
