@@ -20,6 +20,8 @@ from loligo.cli.output import wide_console
 from loligo.data import cache_dir, compiled_clips
 from loligo.engine.crowd import run_crowd
 from loligo.errors import LoligoError
+from loligo.gameplay.crowd_demo import GameplayDemo, GameplayHandlers
+from loligo.gameplay.crowd_demo import table_rows as gameplay_rows
 
 
 def _shipped_clips(progress: Progress, compressed_now: set[str] | None = None) -> list[CompressedClip]:
@@ -70,6 +72,12 @@ def demo(
         None, "--profile-port", min=0, max=65535, help="Stream frames to profiler viewers on 127.0.0.1:PORT (0: free)."
     ),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of the table."),
+    gameplay: bool = typer.Option(
+        False, "--gameplay", help="Also run gameplay: the crowd steers, picks up items and bumps (docs/gameplay.md)."
+    ),
+    gameplay_handlers: GameplayHandlers = typer.Option(
+        "numba", "--gameplay-handlers", help="Language of the gameplay event handlers."
+    ),
 ) -> None:
     """Animate a crowd (animation player, then scene graph, in parallel jobs) and print its frame times."""
     if profile and not profile.resolve().parent.is_dir():
@@ -78,6 +86,7 @@ def demo(
     stop = threading.Event()
     previous = signal.signal(signal.SIGINT, lambda *_: stop.set())
     compressed_now: set[str] = set()
+    game = GameplayDemo(characters, gameplay_handlers.value, seed) if gameplay else None
     try:
         with Progress(console=Console(stderr=True), transient=True) as progress:
             clips = _shipped_clips(progress, compressed_now)
@@ -87,11 +96,11 @@ def demo(
                 task = progress.add_task(f"crowd of {characters}", total=frames or None)
                 result = run_crowd(
                     clips, characters, frames or None, threads, dt, seed, fps or None, stop=stop,
-                    on_frame=lambda _times: progress.advance(task),
+                    on_frame=lambda _times: progress.advance(task), systems=game and game.attach,
                 )  # fmt: skip
     finally:
         signal.signal(signal.SIGINT, previous)
-    summary = result.summary()
+    summary = {**result.summary(), **(game.summary() if game else {})}
     if as_json:
         typer.echo(json.dumps(summary))
         return
@@ -112,6 +121,8 @@ def demo(
     ):
         table.add_row(label, "no frames" if summary[key] is None else fmt.format(summary[key]))
     table.add_row("threads used", str(summary["threads"]))
+    for row in gameplay_rows(summary) if game else ():
+        table.add_row(*row)
     console.print(table)
     if profile:
         typer.echo(f"wrote {profile}")

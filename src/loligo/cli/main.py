@@ -29,6 +29,7 @@ def _root(
 def _register() -> None:
     # Each command module adds its commands to `app` or `bench_app` (loligo.cli.apps) when imported.
     from loligo.cli import (  # noqa: F401
+        bench_gameplay,
         bench_jobs,
         bench_runtime,
         bench_serialize,

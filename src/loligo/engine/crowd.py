@@ -81,18 +81,24 @@ def run_crowd(
     stop: threading.Event | None = None,
     on_frame: Callable[[FrameTimes], None] | None = None,
     recorder: profiler.Recorder = profiler.recorder,
+    systems: Callable[[World], Callable[[float], object]] | None = None,
 ) -> CrowdRun:
     """Build a crowd of ``characters`` on ``clips`` and run ``frames`` frames of ``dt`` seconds (None: until
     ``stop`` is set) on ``threads`` threads (None: one per core).
 
     ``fps`` caps the frame rate (None: as fast as possible); ``on_frame`` is called after each frame;
-    ``recorder`` is the profiler the world reports to.
+    ``recorder`` is the profiler the world reports to. ``systems``, given the world once populated, returns an
+    update that every frame runs with ``dt`` before the world's frame, inside the same profiler frame (the
+    gameplay demo's scene); its time is not in the returned figures.
     """
     with World(clips, threads, recorder=recorder) as world:
         populate(world, characters, seed)
+        update = systems(world) if systems else None
         times: list[FrameTimes] = []
         while (frames is None or len(times) < frames) and not (stop and stop.is_set()):
             began = time.perf_counter()
+            if update:
+                update(dt)
             times.append(world.frame(dt))
             if on_frame:
                 on_frame(times[-1])

@@ -10,6 +10,7 @@ the event's entities.
 
 from __future__ import annotations
 
+import json
 import re
 import threading
 
@@ -27,7 +28,7 @@ _SAFE = ("assert", "error", "ipairs", "next", "pairs", "pcall", "select", "tonum
 # is built from the names in _SAFE plus the components and the command functions.
 _GLUE = r"""
 local ffi = require("ffi")
-local source, chunkname, debug_mode, safe, fields, addresses, global_addr, comp_ids, types = ...
+local source, chunkname, debug_mode, safe, fields, addresses, global_addr, comp_ids = ...
 local structs = {}
 for name, f in pairs(fields) do
   if #f > 0 then
@@ -89,27 +90,9 @@ env.is_global = function(e) return is_global[e] ~= 0 end
 local chunk, message = load(source, chunkname, "t", env)
 if not chunk then error(message, 0) end
 chunk()
+local function allow(e) if is_global[e] == 0 then allowed[e] = true end end
 local run = {}
-for name, t in pairs(types) do
-  local slots, values, joining = t[1], t[2], t[3]
-  local args = {}
-  run[name] = function(h, rows, count, index, payload)
-    for kk = 0, count - 1 do
-      local r = rows[kk]
-      k = kk
-      for s = 1, slots do args[s] = index[r * slots + s - 1] end
-      for v = 1, values do args[slots + v] = payload[r * values + v - 1] end
-      if debug_mode then
-        allowed = {}
-        for s = 1, slots do
-          local e = args[s]
-          if joining[s] and is_global[e] == 0 then allowed[e] = true end
-        end
-      end
-      h(unpack(args, 1, slots + values))
-    end
-  end
-end
+-- RUNNERS
 return function(type_name, handler_name, rows_addr, count, index_addr, payload_addr, out_addr, start, capacity)
   local h = env[handler_name]
   if type(h) ~= "function" then error("the script defines no function " .. handler_name, 0) end
@@ -120,6 +103,20 @@ return function(type_name, handler_name, rows_addr, count, index_addr, payload_a
   return n
 end
 """
+
+
+def _runner(kind: EventType) -> str:
+    """The glue's loop over a run of ``kind`` events, with the handler's arguments spelled out (a call through
+    ``unpack`` would keep LuaJIT from compiling the loop)."""
+    slots, values = len(kind.slots), len(kind.payload)
+    args = [f"index[r * {slots} + {s}]" for s in range(slots)] + [f"payload[r * {values} + {v}]" for v in range(values)]
+    allow = " ".join(f"allow(index[r * {slots} + {s}])" for s in range(slots) if kind.joining[s])
+    return (
+        f"run[{json.dumps(kind.name)}] = function(h, rows, count, index, payload)\n"
+        f"  for kk = 0, count - 1 do\n    local r = rows[kk]\n    k = kk\n"
+        f"    if debug_mode then allowed = {{}}; {allow} end\n    h({', '.join(args)})\n  end\nend\n"
+    )
+
 
 _ACCESS = re.compile(r"loligo-access\|(\d+)\|(-?\d+)\|(.*)")
 
@@ -149,12 +146,11 @@ class LuaScript:
             fields = lua_table({n: lua_table(list(f)) for n, f in ents.fields.items()})
             addresses = lua_table({n: a.ctypes.data for n, a in ents.components.items()})
             comp_ids = lua_table({n: i for i, n in enumerate(ents.fields)})
-            types = lua_table({t.name: lua_table([len(t.slots), len(t.payload), lua_table(t.joining.tolist())])
-                               for t in self.types})  # fmt: skip
-            glue = runtime.execute("return function(...) " + _GLUE + " end")
+            runners = "".join(_runner(t) for t in self.types)
+            glue = runtime.execute("return function(...) " + _GLUE.replace("-- RUNNERS\n", runners) + " end")
             try:
                 runner = glue(self.source, "=" + self.name, self.debug, lua_table(list(_SAFE)), fields, addresses,
-                              ents.is_global.ctypes.data, comp_ids, types)  # fmt: skip
+                              ents.is_global.ctypes.data, comp_ids)  # fmt: skip
             except luajit21.LuaError as exc:
                 raise HandlerError(f"{self.name}: {exc}") from None
             self._local.runtime, self._local.runner = runtime, runner

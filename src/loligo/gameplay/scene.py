@@ -246,16 +246,18 @@ class PickupScene:
         c["velocity"][chars] = velocity
 
     def frame(self, dt: float) -> SceneFrame:
-        """Emit, process the events (islands on the job system, then the commands), move."""
-        t0 = perf_counter()
-        with self.recorder.scope("Gameplay::systems"):
-            self._emit(dt)
-        t1 = perf_counter()
-        stats = self.gameplay.process()
-        t2 = perf_counter()
-        with self.recorder.scope("Gameplay::movement"):
-            self._move(dt)
-        return SceneFrame(t1 - t0, perf_counter() - t2, stats)
+        """Emit, process the events (islands on the job system, then the commands), move; all inside the
+        profiler scope ``Gameplay::update``."""
+        with self.recorder.scope("Gameplay::update"):
+            t0 = perf_counter()
+            with self.recorder.scope("Gameplay::systems"):
+                self._emit(dt)
+            t1 = perf_counter()
+            stats = self.gameplay.process()
+            t2 = perf_counter()
+            with self.recorder.scope("Gameplay::movement"):
+                self._move(dt)
+            return SceneFrame(t1 - t0, perf_counter() - t2, stats)
 
     def state(self) -> dict[str, np.ndarray]:
         """The world state: every component, the live flags and generations, the effects and sounds so far."""
