@@ -173,22 +173,23 @@ end
 """
 
 
-def _lua_world(threads: int, debug: bool):
+def _lua_world(tmp_path, threads: int, debug: bool):
     entities = Entities(64, SCHEMA)
     board = entities.create(is_global=True)
     ids = entities.create_many(40)
     entities.components["health"][:] = 100.0
     jobs = JobSystem(threads)
     game = Gameplay(entities, TYPES, jobs, debug=debug)
-    script = LuaScript(LUA, entities, TYPES, debug=debug, name="test.lua")
+    (tmp_path / "test.lua").write_text(LUA)
+    script = LuaScript(tmp_path / "test.lua", entities, TYPES, debug=debug)
     game.on("hit", LuaHandler(script, "on_hit", max_commands=2))
     game.on("mark", LuaHandler(script, "on_mark", max_commands=1))
     return entities, board, ids, jobs, game, script
 
 
 @pytest.mark.parametrize("debug", [False, True])
-def test_lua_handlers_run_on_one_state_per_worker_thread(debug: bool) -> None:
-    entities, board, ids, jobs, game, script = _lua_world(2, debug)
+def test_lua_handlers_run_on_one_state_per_worker_thread(tmp_path, debug: bool) -> None:
+    entities, board, ids, jobs, game, script = _lua_world(tmp_path, 2, debug)
     with jobs:
         for _frame in range(20):
             for i in range(0, 38, 2):
@@ -202,8 +203,8 @@ def test_lua_handlers_run_on_one_state_per_worker_thread(debug: bool) -> None:
     assert 1 <= script.states <= 2
 
 
-def test_lua_access_breaches_and_bad_commands_are_one_line_errors() -> None:
-    entities, board, ids, jobs, game, _ = _lua_world(1, debug=True)
+def test_lua_access_breaches_and_bad_commands_are_one_line_errors(tmp_path) -> None:
+    entities, board, ids, jobs, game, _ = _lua_world(tmp_path, 1, debug=True)
     with jobs:
         game.events.emit("mark", ids[4], payload=[2.0])
         with pytest.raises(AccessError, match=r"event 'mark' \(who=#5\.1\), handler 'on_mark': wrote entity #6\.1"):
@@ -212,10 +213,16 @@ def test_lua_access_breaches_and_bad_commands_are_one_line_errors() -> None:
         with pytest.raises(AccessError, match=r"handler 'on_hit': wrote entity #0\.1"):
             game.process()
         game.events.emit("mark", ids[4], payload=[-1.0])
-        with pytest.raises(HandlerError, match=r"test.lua: handler 'on_mark' on event 'mark': .*unknown component"):
+        with pytest.raises(
+            HandlerError, match=r"handler 'on_mark' on event 'mark': test.lua:11: add: unknown component"
+        ):
             game.process()
-    with pytest.raises(HandlerError, match=r"broken.lua: .*"):
-        LuaScript("function on_hit(", entities, TYPES, name="broken.lua")._runner()
+    (tmp_path / "broken.lua").write_text("function on_hit(\n")
+    with pytest.raises(HandlerError, match=r"broken.lua:2: .*"):
+        LuaScript(tmp_path / "broken.lua", entities, TYPES)._runner()
+    (tmp_path / "escape.lua").write_text("local ffi = require('ffi')\n")
+    with pytest.raises(HandlerError, match=r"escape.lua:1: require: module 'ffi' not found"):
+        LuaScript(tmp_path / "escape.lua", entities, TYPES)._runner()
 
 
 def test_handler_rules_checked_in_release_mode_too() -> None:

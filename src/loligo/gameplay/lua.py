@@ -1,34 +1,35 @@
-"""Lua handlers: one LuaJIT state per worker thread (lupa's ``luajit21``), each holding the same script.
+"""Lua handlers: one LuaJIT state per worker thread (``loligo.script``'s sandboxed state), each holding the
+same script.
 
 lupa releases the GIL while Lua runs, so states on different threads run at the same time. To keep them
 from taking the GIL back for every component access, the engine's glue reads and writes the component arrays
-and the command buffers in place through LuaJIT's FFI (raw pointers into the NumPy arrays); the script itself
-runs in an environment without the FFI, ``require``, ``io`` or ``os``: it sees its components, the queued
-commands and a few safe libraries. In debug mode the components are proxies that check every access against
-the event's entities.
+and the command buffers in place through LuaJIT's FFI (raw pointers into the NumPy arrays); the FFI stays
+with the glue, the script runs in the sandbox and sees its components, the queued commands and the game
+folder. In debug mode the components are proxies that check every access against the event's entities.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import re
 import threading
+from pathlib import Path
+from typing import Any
 
 import numpy as np
-from lupa import luajit21
+from lupa.luajit21 import LuaError
 
 from loligo.gameplay.entities import Entities
 from loligo.gameplay.events import EventType
 from loligo.gameplay.handlers import HandlerError, Run
+from loligo.script.lua_runtime import ScriptError, new_lua_state
 
-_SAFE = ("assert", "error", "ipairs", "next", "pairs", "pcall", "select", "tonumber", "tostring", "type",
-         "unpack", "math", "string", "table")  # fmt: skip
-
-# The glue, run once per state with the schema filled in. It keeps `ffi` to itself: the script's environment
-# is built from the names in _SAFE plus the components and the command functions.
+# The glue, run once per state (before the script) with the schema filled in: it installs the components and
+# the command functions as the script's globals and returns the function that runs a run of events.
 _GLUE = r"""
-local ffi = require("ffi")
-local source, chunkname, debug_mode, safe, fields, addresses, global_addr, comp_ids = ...
+local ffi, env, debug_mode, fields, addresses, global_addr, comp_ids = ...
+local error, setmetatable, format, type, tostring = error, setmetatable, string.format, type, tostring
 local structs = {}
 for name, f in pairs(fields) do
   if #f > 0 then
@@ -41,7 +42,7 @@ local is_global = ffi.cast("uint8_t*", global_addr)
 local allowed = {}
 local out, n, cap, k = nil, 0, 0, 0  -- the current run's command buffer and event position
 local function breach(e, what)
-  error(string.format("loligo-access|%d|%d|%s", k, e, what), 0)
+  error(format("loligo-access|%d|%d|%s", k, e, what), 0)
 end
 local function check(e, write)
   if allowed[e] then return end
@@ -54,8 +55,6 @@ local function readonly(row, name, e)
     __newindex = function() breach(e, "wrote " .. name .. " of") end,
   })
 end
-local env = {}
-for _, name in ipairs(safe) do env[name] = _G[name] end
 for name, addr in pairs(addresses) do
   local ptr = ffi.cast(structs[name] and ("loligo_" .. name .. "_t*") or "double*", addr)
   if debug_mode then
@@ -87,9 +86,6 @@ env.spawn_effect = function(x, y, kind) push(1, -1, x, y, kind or 0) end
 env.play_sound = function(sound) push(2, -1, sound, 0, 0) end
 env.destroy = function(e) push(3, e, 0, 0, 0) end
 env.is_global = function(e) return is_global[e] ~= 0 end
-local chunk, message = load(source, chunkname, "t", env)
-if not chunk then error(message, 0) end
-chunk()
 local function allow(e) if is_global[e] == 0 then allowed[e] = true end end
 local run = {}
 -- RUNNERS
@@ -122,14 +118,17 @@ _ACCESS = re.compile(r"loligo-access\|(\d+)\|(-?\d+)\|(.*)")
 
 
 class LuaScript:
-    """A Lua source whose global functions handle events; each thread that runs one gets its own LuaJIT state
-    (made on first use) holding the script. ``entities``' components must not be reallocated afterwards (the
-    table has a fixed capacity)."""
+    """The ``.lua`` file at ``path`` (its folder is the game folder of the sandbox) whose global functions handle
+    events; each thread that runs one gets its own state (made on first use) holding the script.
+    ``entities``' components must not be reallocated afterwards (the table has a fixed capacity)."""
 
-    def __init__(self, source: str, entities: Entities, types: list[EventType], debug: bool = False,
-                 name: str = "gameplay.lua") -> None:  # fmt: skip
-        self.source = source
-        self.name = name
+    def __init__(
+        self, path: str | os.PathLike, entities: Entities, types: list[EventType], debug: bool = False
+    ) -> None:
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise HandlerError(f"{path}: no such Lua script")
+        self.name = self.path.name
         self.entities = entities
         self.types = list(types)
         self.debug = debug
@@ -137,23 +136,27 @@ class LuaScript:
         self.states = 0  # how many states were made (one per thread that ran the script)
         self._lock = threading.Lock()
 
-    def _runner(self):
+    def _runner(self) -> Any:
         runner = getattr(self._local, "runner", None)
         if runner is None:
-            runtime = luajit21.LuaRuntime(register_eval=False, register_builtins=False, unpack_returned_tuples=True)
-            lua_table = runtime.table_from
+            state = new_lua_state(self.path.parent)
+            lua_table = state.lua.table_from
             ents = self.entities
             fields = lua_table({n: lua_table(list(f)) for n, f in ents.fields.items()})
             addresses = lua_table({n: a.ctypes.data for n, a in ents.components.items()})
             comp_ids = lua_table({n: i for i, n in enumerate(ents.fields)})
             runners = "".join(_runner(t) for t in self.types)
-            glue = runtime.execute("return function(...) " + _GLUE.replace("-- RUNNERS\n", runners) + " end")
+            glue = state.lua.execute("return function(...) " + _GLUE.replace("-- RUNNERS\n", runners) + " end")
+            runner = glue(state.ffi, state.lua.globals(), self.debug, fields, addresses, ents.is_global.ctypes.data,
+                          comp_ids)  # fmt: skip
             try:
-                runner = glue(self.source, "=" + self.name, self.debug, lua_table(list(_SAFE)), fields, addresses,
-                              ents.is_global.ctypes.data, comp_ids)  # fmt: skip
-            except luajit21.LuaError as exc:
-                raise HandlerError(f"{self.name}: {exc}") from None
-            self._local.runtime, self._local.runner = runtime, runner
+                script = state.load(self.path)
+            except ScriptError as exc:
+                raise HandlerError(str(exc)) from None
+            ok, message = state.call(script)
+            if not ok:
+                raise HandlerError(str(message).split("\nstack traceback:", 1)[0])
+            self._local.state, self._local.runner = state, runner
             with self._lock:
                 self.states += 1
         return runner
@@ -165,12 +168,12 @@ class LuaScript:
         try:
             return int(runner(run.kind.name, handler, rows.ctypes.data, len(rows), index.ctypes.data,
                               run.payload.ctypes.data, run.out.ctypes.data, run.n, len(run.out)))  # fmt: skip
-        except luajit21.LuaError as exc:
-            message = str(exc)
+        except LuaError as exc:
+            message = str(exc).split("\nstack traceback:", 1)[0]
             found = _ACCESS.search(message)
             if found and run.debug:
                 raise run.breach(int(found.group(1)), handler, int(found.group(2)), found.group(3)) from None
-            raise HandlerError(f"{self.name}: handler {handler!r} on event {run.kind.name!r}: {message}") from None
+            raise HandlerError(f"handler {handler!r} on event {run.kind.name!r}: {message}") from None
 
 
 class LuaHandler:

@@ -10,7 +10,7 @@ rules; either runs in parallel.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from importlib import resources
+from pathlib import Path
 from time import perf_counter
 
 import numpy as np
@@ -150,9 +150,7 @@ NUMBA_HANDLERS = {
 }
 
 
-def lua_source() -> str:
-    """The scene's Lua handlers (``scene.lua`` beside this module)."""
-    return resources.files("loligo.gameplay").joinpath("scene.lua").read_text(encoding="utf-8")
+SCRIPT = Path(__file__).with_name("scene.lua")  # the scene's Lua handlers
 
 
 @dataclass
@@ -208,7 +206,7 @@ class PickupScene:
         c["active"][self.item_slots] = 1.0
         types = event_types(player)
         self.gameplay = Gameplay(ents, types, jobs, debug=debug, recorder=recorder, trace=trace)
-        self.script = LuaScript(lua_source(), ents, types, debug, "scene.lua") if handler_kind == "lua" else None
+        self.script = LuaScript(SCRIPT, ents, types, debug) if handler_kind == "lua" else None
         for name, handler in NUMBA_HANDLERS.items():
             lua = self.script and LuaHandler(self.script, "on_" + name, handler.max_commands)
             self.gameplay.on(name, lua or handler)
