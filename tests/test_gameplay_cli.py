@@ -60,7 +60,7 @@ def test_bench_gameplay_json(env: dict[str, str]) -> None:
     assert [b["events"] for b in result["build"]] == [10_000, 100_000]
     assert all(b["cpu_ms"] > 0 and b["islands"] >= 1 for b in result["build"])
     scenes = {(r["scene"], r["handlers"], r["threads"]) for r in result["scenes"]}
-    assert len(scenes) == 4 * 2 * 2
+    assert len(scenes) == 5 * 2 * 2
     island = [r for r in result["scenes"] if r["scene"] == "player island"]
     remedied = [r for r in result["scenes"] if r["scene"] in ("player global", "player commutes")]
     assert min(r["largest_share"] for r in island) > max(r["largest_share"] for r in remedied)

@@ -15,12 +15,14 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from loligo.gameplay.islands import IslandBuilder
-from loligo.gameplay.scene import PickupScene
+from loligo.gameplay.scene import SAMPLES, PickupScene
 from loligo.jobs import JobSystem
 
 TARGET_BUILD_MS = 1.0  # island build for 10 000 events (the issue's target)
-SCENARIOS = ("pickup", "player island", "player global", "player commutes")
-_PLAYER = {"pickup": "none", "player island": "island", "player global": "global", "player commutes": "commutes"}
+HEAVY = 128  # headings a "heavy" steering script scores (16 in the demo's scene)
+# (name, player mode, heavy steering): the demo's scene, then heavier scripts with and without the player island
+SCENARIOS = (("pickup", "none", False), ("pickup, heavy steering", "none", True), ("player island", "island", True),
+             ("player global", "global", True), ("player commutes", "commutes", True))  # fmt: skip
 
 
 def crowd_events(events: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -62,15 +64,16 @@ def _scene_row(name: str, handlers: str, threads: int, frames: list, characters:
 
 
 def time_scenes(characters: int, frames: int, block: int, thread_counts: Sequence[int], handlers: Sequence[str],
-                scenarios: Sequence[str], think_interval: float, on_step: Callable[[], None] | None) -> list[dict]:  # fmt: skip
+                think_interval: float, heavy: int, on_step: Callable[[], None] | None) -> list[dict]:  # fmt: skip
     """One scene per (scenario, handlers, thread count), frames interleaved between thread counts."""
     rows = []
-    for name in scenarios:
+    for name, player, is_heavy in SCENARIOS:
+        samples = heavy if is_heavy else SAMPLES
         for kind in handlers:
             systems = {t: JobSystem(t) for t in thread_counts}
             try:
-                scenes = {t: PickupScene(characters, systems[t], kind, _PLAYER[name], think_interval=think_interval)
-                          for t in thread_counts}  # fmt: skip
+                scenes = {t: PickupScene(characters, systems[t], kind, player, think_interval=think_interval,
+                                         steering_samples=samples) for t in thread_counts}  # fmt: skip
                 for scene in scenes.values():
                     for _ in range(3):
                         scene.frame(1 / 60)  # loads compiled code, makes the Lua states
@@ -87,6 +90,7 @@ def time_scenes(characters: int, frames: int, block: int, thread_counts: Sequenc
             base = None
             for t in thread_counts:
                 row = _scene_row(name, kind, t, timed[t], characters)
+                row["steering_samples"] = samples
                 base = base or row["frame_ms"]
                 row["speedup"] = base / row["frame_ms"]
                 rows.append(row)
@@ -94,16 +98,15 @@ def time_scenes(characters: int, frames: int, block: int, thread_counts: Sequenc
 
 
 def run(characters: int = 1000, frames: int = 120, block: int = 20, thread_counts: Sequence[int] = (1, 2),
-        handlers: Sequence[str] = ("numba", "lua"), scenarios: Sequence[str] = SCENARIOS,
-        think_interval: float = 0.0, build_events: Sequence[int] = (10_000, 100_000), repeats: int = 50,
+        handlers: Sequence[str] = ("numba", "lua"), think_interval: float = 0.0, heavy: int = HEAVY, build_events: Sequence[int] = (10_000, 100_000), repeats: int = 50,
         on_step: Callable[[], None] | None = None) -> dict:  # fmt: skip
     """The whole benchmark as one JSON-ready object: ``build`` rows (events, wall_ms, cpu_ms, islands,
     largest_share), ``scenes`` rows (scene, handlers, threads, frame_ms, events_ms, events, islands,
-    largest_share, efficiency, speedup), ``meets_target`` (10 000 events built under ``TARGET_BUILD_MS`` of CPU
+    largest_share, efficiency, speedup, steering_samples), ``meets_target`` (10 000 events built under ``TARGET_BUILD_MS`` of CPU
     time) and the machine's load average when it started."""
     load = os.getloadavg()[0]
     build = [time_build(n, repeats) for n in build_events]
-    scenes = time_scenes(characters, frames, block, thread_counts, handlers, scenarios, think_interval, on_step)
+    scenes = time_scenes(characters, frames, block, thread_counts, handlers, think_interval, heavy, on_step)
     ten = [b for b in build if b["events"] == 10_000]
     return {
         "cpu_count": os.cpu_count(), "load_average": load, "think_interval": think_interval,

@@ -27,11 +27,15 @@ def bench_gameplay(
     think_interval: float = typer.Option(
         0.0, min=0.0, help="Mean seconds between steering decisions (0: every character steers every frame)."
     ),
+    heavy: int = typer.Option(
+        gameplay_bench.HEAVY, min=1, help="Headings a heavy steering script scores (the demo's scene: 16)."
+    ),
     repeats: int = typer.Option(50, min=1, help="Island builds timed per size (the median is kept)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of the tables."),
 ) -> None:
     """Island build for 10 000 / 100 000 events, and gameplay frame time serial vs parallel for the pickup
-    scene and the player-island scene (joined, player global, aura commuting)."""
+    scene (the demo's steering, then heavier steering scripts) and the player-island scene (joined, player
+    global, aura commuting)."""
     unknown = sorted(set(handlers) - {"numba", "lua"})
     if unknown:
         raise typer.BadParameter(f"unknown handlers {unknown}: expected numba or lua", param_hint="--handlers")
@@ -39,7 +43,7 @@ def bench_gameplay(
     with Progress(console=Console(stderr=True), transient=True) as progress:
         task = progress.add_task("bench gameplay", total=steps)
         result = gameplay_bench.run(characters, frames, block, threads, handlers, think_interval=think_interval,
-                                    repeats=repeats, on_step=lambda: progress.advance(task))  # fmt: skip
+                                    heavy=heavy, repeats=repeats, on_step=lambda: progress.advance(task))  # fmt: skip
     if as_json:
         typer.echo(json.dumps(result))
         return

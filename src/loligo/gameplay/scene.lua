@@ -1,22 +1,19 @@
 -- The pickup scene's handlers in Lua: the same rules as the Numba kernels in scene.py.
 -- Each is called with the event's entities, then its payload values; components are indexed by entity.
-local SPEED, SAMPLES, RESPAWN, MOD = 1.4, 16, 3.0, 2147483647.0
+local SPEED, RESPAWN, MOD = 1.4, 3.0, 2147483647.0
 local GAME = 0  -- the score board (a global entity: reached through add)
-local dirs_x, dirs_y = {}, {}
-for i = 0, SAMPLES - 1 do
-  dirs_x[i] = math.cos(2 * math.pi * i / SAMPLES)
-  dirs_y[i] = math.sin(2 * math.pi * i / SAMPLES)
-end
+local cos, sin, pi = math.cos, math.sin, math.pi
 
 local function lcg(s) return math.fmod(s * 16807.0, MOD) end  -- exact in doubles
 
-function on_think(c, tx, ty, interval)
+function on_think(c, tx, ty, interval, samples)
   local v = velocity[c]
   local vx, vy = v.x, v.y
   local s = lcg(counter[c] * 7919.0 + c + 1.0)
   local best, bx, by = -1e300, 0.0, 0.0
-  for i = 0, SAMPLES - 1 do
-    local dx, dy = dirs_x[i], dirs_y[i]
+  for i = 0, samples - 1 do
+    local angle = 2.0 * pi * i / samples
+    local dx, dy = cos(angle), sin(angle)
     s = lcg(s)
     local score = 2.0 * (dx * tx + dy * ty) + (dx * vx + dy * vy) / SPEED + s / MOD - 0.5
     if score > best then best, bx, by = score, dx, dy end

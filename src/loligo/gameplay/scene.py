@@ -33,19 +33,16 @@ GAME = 0  # the score board's slot: made first, global
 SPEED = 1.4  # m/s
 BUMP, REACH, CELL = 0.8, 0.7, 2.0  # metres: bump distance, pickup reach, grid cell (sight: 3 x 3 cells)
 RESPAWN = 3.0  # seconds an item stays picked up
-SAMPLES = 16  # headings the steering script scores
+SAMPLES = 16  # headings the steering script scores by default (the work per steering event)
 PLAYER_MODES = ("none", "island", "global", "commutes")
 HANDLERS = ("numba", "lua")
 LCG_MOD = 2147483647.0  # the Park-Miller generator: exact in doubles in Numba and Lua alike
-
-_DIRECTIONS = np.stack([np.cos(2 * np.pi * np.arange(SAMPLES) / SAMPLES),
-                        np.sin(2 * np.pi * np.arange(SAMPLES) / SAMPLES)], axis=1)  # fmt: skip
 
 
 def event_types(player: str = "none") -> list[EventType]:
     """The scene's event types; with ``player="commutes"`` the aura declares its player slot commuting."""
     return [
-        EventType("think", ("character",), ("tx", "ty", "interval")),
+        EventType("think", ("character",), ("tx", "ty", "interval", "samples")),
         EventType("respawn", ("item",), ("half",)),
         EventType("collide", ("a", "b"), ("nx", "ny")),
         EventType("pickup", ("character", "item")),
@@ -60,16 +57,17 @@ def _lcg(seed: float) -> float:
 
 @njit(nogil=True, cache=True)
 def on_think(rows, index, payload, out, n, velocity, timer, counter):
-    """Steering: score SAMPLES headings by the target, the current heading and noise; walk the best one."""
+    """Steering: score ``samples`` headings by the target, the current heading and noise; walk the best one."""
     for k in range(len(rows)):
         r = rows[k]
         c = index[r, 0]
-        tx, ty, interval = payload[r, 0], payload[r, 1], payload[r, 2]
+        tx, ty, interval, samples = payload[r, 0], payload[r, 1], payload[r, 2], int(payload[r, 3])
         vx, vy = velocity[c, 0], velocity[c, 1]
         s = _lcg(counter[c] * 7919.0 + c + 1.0)
         best, bx, by = -1e300, 0.0, 0.0
-        for i in range(SAMPLES):
-            dx, dy = _DIRECTIONS[i, 0], _DIRECTIONS[i, 1]
+        for i in range(samples):
+            angle = 2.0 * np.pi * i / samples
+            dx, dy = np.cos(angle), np.sin(angle)
             s = _lcg(s)
             score = 2.0 * (dx * tx + dy * ty) + (dx * vx + dy * vy) / SPEED + s / LCG_MOD - 0.5
             if score > best:
@@ -171,7 +169,7 @@ class PickupScene:
     in ``handler_kind`` ("numba" or "lua") on ``jobs``. ``player``: "none"; "island" (a player whose aura
     reaches most of the crowd, joined to all of it); "global" (the same player made a global entity);
     "commutes" (the aura's player slot declared commuting). ``think_interval`` is the mean seconds between two
-    steering decisions of a character."""
+    steering decisions of a character, ``steering_samples`` the headings it scores each time."""
 
     def __init__(
         self,
@@ -181,6 +179,7 @@ class PickupScene:
         player: str = "none",
         seed: int = 0,
         think_interval: float = 0.5,
+        steering_samples: int = SAMPLES,
         debug: bool = False,
         recorder: profiler.Recorder = profiler.recorder,
         trace: bool = False,
@@ -190,6 +189,7 @@ class PickupScene:
         items = max(1, characters // 2)
         self.half = float(np.sqrt(characters))
         self.think_interval = think_interval
+        self.steering_samples = steering_samples
         self.entities = ents = Entities(2 + characters + items, SCHEMA)
         ents.create(is_global=True)  # the score board, slot GAME
         self.player = None if player == "none" else ents.index(ents.create(is_global=player == "global"))
@@ -220,7 +220,8 @@ class PickupScene:
                                               self.half, CELL, BUMP, REACH)  # fmt: skip
         c["timer"][chars] -= dt
         due = np.flatnonzero(c["timer"][chars] <= 0.0)
-        think = np.concatenate([target[due], np.full((len(due), 1), self.think_interval)], axis=1)
+        settings = np.tile([self.think_interval, self.steering_samples], (len(due), 1))
+        think = np.concatenate([target[due], settings], axis=1)
         events.emit_many("think", ents.ids_of(chars[due])[:, None], think)
         waiting = items[c["active"][items] <= 0.0]
         c["timer"][waiting] -= dt
