@@ -256,4 +256,15 @@ def test_each_island_job_is_a_profiler_scope_and_the_islands_are_counters() -> N
     assert sorted(n for n in names if n.startswith("gameplay_islands[")) == [f"gameplay_islands[{j}]" for j in range(4)]
     counters = {c[0]: c[2] for t in frame.threads for c in t.counters}
     assert counters == {"islands": 19, "largest_island_share": 3 / 21}
-    assert stats.islands == 19 and len(stats.job_seconds) == 4 and 0 < stats.efficiency <= 1.0
+    assert stats.islands == 19 and len(stats.job_seconds) == len(stats.job_cpu_seconds) == 4
+    assert 0 < stats.efficiency <= 1.0 and stats.serial_cpu_seconds > 0
+
+
+def test_the_parallel_bound_is_amdahl_and_the_largest_job() -> None:
+    from loligo.gameplay import FrameStats
+
+    stats = FrameStats(job_cpu_seconds=[3.0, 1.0], serial_cpu_seconds=1.0)
+    assert stats.parallel_bound(1) == 1.0
+    assert stats.parallel_bound(2) == 5.0 / 4.0  # the 3-second job (one island) sets the pace
+    assert FrameStats(job_cpu_seconds=[1.0] * 4).parallel_bound(2) == 2.0
+    assert stats.parallel_bound(2, serial_cpu_seconds=3.0) == 8.0 / 7.0  # serial systems outside the events

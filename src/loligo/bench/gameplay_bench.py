@@ -60,6 +60,7 @@ def _scene_row(name: str, handlers: str, threads: int, frames: list, characters:
         "islands": float(np.median([f.stats.islands for f in frames])),
         "largest_share": float(np.median([f.stats.largest_share for f in frames])),
         "efficiency": float(np.median([f.stats.efficiency for f in frames])),
+        "bound": float(np.median([f.parallel_bound(threads) for f in frames])),
     }  # fmt: skip
 
 
@@ -102,7 +103,8 @@ def run(characters: int = 1000, frames: int = 120, block: int = 20, thread_count
         on_step: Callable[[], None] | None = None) -> dict:  # fmt: skip
     """The whole benchmark as one JSON-ready object: ``build`` rows (events, wall_ms, cpu_ms, islands,
     largest_share), ``scenes`` rows (scene, handlers, threads, frame_ms, events_ms, events, islands,
-    largest_share, efficiency, speedup, steering_samples), ``meets_target`` (10 000 events built under ``TARGET_BUILD_MS`` of CPU
+    largest_share, efficiency, bound, speedup, steering_samples; ``bound`` is the speed-up the thread count
+    could give on free cores, from CPU times), ``meets_target`` (10 000 events built under ``TARGET_BUILD_MS`` of CPU
     time) and the machine's load average when it started."""
     load = os.getloadavg()[0]
     build = [time_build(n, repeats) for n in build_events]

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from time import perf_counter
+from time import perf_counter, thread_time
 
 import numpy as np
 
@@ -25,7 +25,8 @@ JOB_NAME = "gameplay_islands"
 class FrameStats:
     """One frame's figures: events run (``stale``: dropped, an entity was destroyed since they were emitted),
     islands, the largest island's events and share, wall seconds of the island build, of the jobs (from the
-    first submit to the last result) and of applying the commands, each job's own seconds, and the commands."""
+    first submit to the last result) and of applying the commands, each job's own wall and CPU seconds, the
+    CPU seconds of the serial parts on the caller (build and apply), and the commands."""
 
     events: int = 0
     stale: int = 0
@@ -36,6 +37,8 @@ class FrameStats:
     run_seconds: float = 0.0
     apply_seconds: float = 0.0
     job_seconds: list[float] = field(default_factory=list)
+    job_cpu_seconds: list[float] = field(default_factory=list)
+    serial_cpu_seconds: float = 0.0
     commands: int = 0
     threads: int = 1
 
@@ -49,6 +52,15 @@ class FrameStats:
         if not self.run_seconds:
             return 1.0
         return sum(self.job_seconds) / (self.threads * self.run_seconds)
+
+    def parallel_bound(self, threads: int, serial_cpu_seconds: float = 0.0) -> float:
+        """The speed-up ``threads`` free cores could give this frame over one, from CPU times (so other
+        processes' load does not enter): all the work over the serial part plus the busiest thread's share,
+        no less than the largest job. ``serial_cpu_seconds`` adds serial work done outside (the systems)."""
+        serial = self.serial_cpu_seconds + serial_cpu_seconds
+        jobs = sum(self.job_cpu_seconds)
+        busiest = max(max(self.job_cpu_seconds, default=0.0), jobs / threads)
+        return (serial + jobs) / (serial + busiest) if serial + busiest > 0 else 1.0
 
 
 @dataclass
@@ -130,9 +142,9 @@ class Gameplay:
         """Run one job's events (frame numbers, in order) type run by type run, inside the profiler scope
         ``name``; returns its commands and seconds."""
         with self.recorder.scope(name):
-            began = perf_counter()
+            began, cpu = perf_counter(), thread_time()
             out = self._run_events(events, kinds, rows, tables)
-            return out, perf_counter() - began
+            return out, perf_counter() - began, thread_time() - cpu
 
     def _run_events(self, events: np.ndarray, kinds: np.ndarray, rows: np.ndarray, tables: dict) -> np.ndarray:
         mine = kinds[events]
@@ -166,13 +178,14 @@ class Gameplay:
 
     def _process(self) -> FrameStats:
         stats = FrameStats(threads=1 if self.debug else self.jobs.threads)
-        began = perf_counter()
+        began, cpu = perf_counter(), thread_time()
         with self.recorder.scope("Gameplay::islands"):
             kinds, rows, index, joins, tables, stale = self._flatten()
             islands = self._builder.build(index, joins)
             bins = 1 if stats.threads == 1 else stats.threads * self.jobs_per_thread
             jobs = [events for events in islands.pack(bins) if len(events)]
         stats.build_seconds = perf_counter() - began
+        stats.serial_cpu_seconds = thread_time() - cpu
         began = perf_counter()
         with self.recorder.scope("Gameplay::events"):
             if self.debug:
@@ -188,15 +201,17 @@ class Gameplay:
                 ]
                 results = self.jobs.wait(submitted)
         stats.run_seconds = perf_counter() - began
-        began = perf_counter()
+        began, cpu = perf_counter(), thread_time()
         with self.recorder.scope("Gameplay::commands"):
             queued = np.concatenate([r[0] for r in results]) if results else np.zeros((0, commands.WIDTH))
             commands.apply(queued, islands.event_rank, self.entities, self.log)
         stats.apply_seconds = perf_counter() - began
+        stats.serial_cpu_seconds += thread_time() - cpu
         stats.events, stats.stale, stats.islands = len(kinds), stale, islands.count
         stats.largest = int(islands.sizes[0]) if islands.count else 0
         stats.largest_share = islands.largest_share
         stats.job_seconds = [r[1] for r in results]
+        stats.job_cpu_seconds = [r[2] for r in results]
         stats.commands = len(queued)
         self.recorder.counter("islands", stats.islands)
         self.recorder.counter("largest_island_share", stats.largest_share)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from time import perf_counter
+from time import perf_counter, thread_time
 
 import numpy as np
 from numba import njit
@@ -153,11 +153,17 @@ SCRIPT = Path(__file__).with_name("scene.lua")  # the scene's Lua handlers
 
 @dataclass
 class SceneFrame:
-    """One frame's wall seconds: the emitting systems, the events (:class:`FrameStats`) and the movement."""
+    """One frame's wall seconds: the emitting systems, the events (:class:`FrameStats`) and the movement; and
+    the CPU seconds of the systems and the movement (serial, on the caller)."""
 
     systems_seconds: float
     movement_seconds: float
     stats: FrameStats
+    serial_cpu_seconds: float = 0.0
+
+    def parallel_bound(self, threads: int) -> float:
+        """What ``threads`` free cores could gain on this frame (:meth:`FrameStats.parallel_bound`)."""
+        return self.stats.parallel_bound(threads, self.serial_cpu_seconds)
 
     @property
     def seconds(self) -> float:
@@ -248,15 +254,15 @@ class PickupScene:
         """Emit, process the events (islands on the job system, then the commands), move; all inside the
         profiler scope ``Gameplay::update``."""
         with self.recorder.scope("Gameplay::update"):
-            t0 = perf_counter()
+            t0, c0 = perf_counter(), thread_time()
             with self.recorder.scope("Gameplay::systems"):
                 self._emit(dt)
-            t1 = perf_counter()
+            t1, c1 = perf_counter(), thread_time()
             stats = self.gameplay.process()
-            t2 = perf_counter()
+            t2, c2 = perf_counter(), thread_time()
             with self.recorder.scope("Gameplay::movement"):
                 self._move(dt)
-            return SceneFrame(t1 - t0, perf_counter() - t2, stats)
+            return SceneFrame(t1 - t0, perf_counter() - t2, stats, c1 - c0 + thread_time() - c2)
 
     def state(self) -> dict[str, np.ndarray]:
         """The world state: every component, the live flags and generations, the effects and sounds so far."""
