@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -16,14 +15,6 @@ from loligo.data import compiled_clips
 from loligo.engine import World
 from loligo.engine.crowd import populate
 from loligo.profiler.chrome_trace import load_chrome_trace
-
-
-@pytest.fixture(scope="module")
-def env(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
-    """The environment of a user whose cache already holds the compiled clips (compiled once here)."""
-    cache = tmp_path_factory.mktemp("cache")
-    compiled_clips(cache)
-    return {**os.environ, "LOLIGO_CACHE_DIR": str(cache), "COLUMNS": "120"}
 
 
 def _demo(env: dict[str, str], *args: str) -> subprocess.CompletedProcess:

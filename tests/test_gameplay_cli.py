@@ -4,21 +4,12 @@ the profiler trace's island jobs and counters, and bad options."""
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 
 import pytest
 
-from loligo.data import compiled_clips
 from loligo.profiler.chrome_trace import load_chrome_trace
-
-
-@pytest.fixture(scope="module")
-def env(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
-    cache = tmp_path_factory.mktemp("cache")
-    compiled_clips(cache)
-    return {**os.environ, "LOLIGO_CACHE_DIR": str(cache), "COLUMNS": "120"}
 
 
 def _loligo(env: dict[str, str], *args: str) -> subprocess.CompletedProcess:
