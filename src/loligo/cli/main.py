@@ -39,6 +39,7 @@ def _register() -> None:
         demo,
         library,
         profile,
+        run,
     )
 
 

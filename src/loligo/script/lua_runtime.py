@@ -34,17 +34,20 @@ local traceback, getinfo = debug.traceback, debug.getinfo
 local ffi = require("ffi")
 local real_open, real_lines = io.open, io.lines
 
--- An error at the script's line: the first Lua frame on the stack that is not this chunk's.
-local function fail(message)
-  for level = 2, 20 do
+-- "file:line: " of the script's call: the first Lua frame on the stack that is not the sandbox's or a
+-- binding's (their chunk names start with "=").
+local function where()
+  for level = 3, 30 do
     local info = getinfo(level, "Sl")
     if info == nil then break end
-    if info.source ~= "=sandbox" and info.currentline > 0 then
-      error(info.short_src .. ":" .. info.currentline .. ": " .. message, 0)
+    if info.source:sub(1, 1) ~= "=" and info.currentline > 0 then
+      return info.short_src .. ":" .. info.currentline .. ": "
     end
   end
-  error(message, 0)
+  return ""
 end
+
+local function fail(message) error(where() .. message, 0) end
 
 local function refuse(name)
   return function() fail("sandbox: " .. name .. " is not allowed in a game script") end
@@ -120,7 +123,11 @@ package = nil
 python = nil
 collectgarbage("collect")
 
-local function handler(e) return traceback(tostring(e), 1) end
+-- A Python exception (an engine function refused its arguments) carries no place: add the script's.
+local function handler(e)
+  if type(e) ~= "string" then e = where() .. tostring(e) end
+  return traceback(e, 1)
+end
 local function call(f, ...) return xpcall(f, handler, ...) end
 return ffi, call, load_game_file
 """
@@ -150,6 +157,11 @@ class LuaState:
         if func is None:  # a syntax error or an unreadable file
             raise ScriptError(str(err))
         return func
+
+    def run_chunk(self, source: str, name: str, *args: object) -> Any:
+        """Run engine-side Lua ``source`` (chunk name ``=name``: its frames are never the script's place in a
+        message) with ``args``; returns its results."""
+        return _run_chunk(self.lua, source, name, *args)
 
     def call(self, func: Any, *args: object) -> tuple[bool, Any]:
         """Call a Lua function under ``xpcall``: ``(True, first result)`` or ``(False, "file:line: message``
@@ -186,6 +198,14 @@ def _resolver(root: Path) -> tuple[Any, Any]:
     return resolve, read
 
 
+def _run_chunk(lua: lupa.LuaRuntime, source: str, name: str, *args: object) -> Any:
+    compiled = lua.eval("load")(source, "=" + name)
+    func, err = compiled if isinstance(compiled, tuple) else (compiled, None)
+    if func is None:  # a syntax error in the engine's own Lua
+        raise RuntimeError(f"engine Lua chunk {name}: {err}")
+    return func(*args)
+
+
 def new_lua_state(game_dir: str | os.PathLike) -> LuaState:
     """A fresh LuaJIT state with the sandbox applied for the game folder ``game_dir``."""
     root = Path(game_dir).resolve()
@@ -195,6 +215,5 @@ def new_lua_state(game_dir: str | os.PathLike) -> LuaState:
         register_eval=False, register_builtins=False, unpack_returned_tuples=True, attribute_filter=_refuse_attributes
     )
     resolve, read = _resolver(root)
-    setup = lua.eval("load")(_SANDBOX, "=sandbox")  # named, so that its frames in tracebacks say so
-    ffi, call, load_file = setup(resolve, read, str(root))
+    ffi, call, load_file = _run_chunk(lua, _SANDBOX, "sandbox", resolve, read, str(root))
     return LuaState(lua, root, ffi, call, load_file)

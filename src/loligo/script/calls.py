@@ -1,0 +1,92 @@
+"""Checked entry points into the engine, generated from the declaration: what both bindings call.
+
+For each declared function one small Python function is generated (as source, so it is as cheap as a
+hand-written one): it checks every argument's type, turns unit handles into slots (a stale handle is an error
+naming the function and the argument), and calls the engine method with vectors spread over numbers. A wrong
+call raises :class:`ScriptError` ``"Unit.set_position: argument 'position' expected Vector3 (x, y, z), got
+string"``; the Lua binding puts the script's ``file:line:`` in front.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from loligo.script import declaration as decl
+from loligo.script.engine import ScriptEngine
+from loligo.script.handles import type_name
+from loligo.script.lua_runtime import ScriptError
+
+# The check of one spread value ``{v}``: true when the value is refused.
+_REFUSED = {
+    decl.NUMBER.name: "(type({v}) is not float and type({v}) is not int)",
+    decl.INTEGER.name: "type({v}) is not int",
+    decl.BOOLEAN.name: "type({v}) is not bool",
+    decl.STRING.name: "type({v}) is not str",
+    decl.VECTOR3.name: "(type({v}) is not float and type({v}) is not int)",
+    decl.QUATERNION.name: "(type({v}) is not float and type({v}) is not int)",
+    decl.BUFFER.name: "not _is_buffer({v})",
+}
+_MISSING = object()
+
+
+def spread_names(param: decl.Param) -> list[str]:
+    """The names a parameter spreads over: ``position`` -> ``position_x, position_y, position_z``."""
+    if param.type.width == 1:
+        return [param.name]
+    return [f"{param.name}_{axis}" for axis in "xyzw"[: param.type.width]]
+
+
+def _expected(t: decl.Type) -> str:
+    return f"{t.name} ({t.doc})" if t.width > 1 else t.name
+
+
+def _is_buffer(value: object) -> bool:
+    return isinstance(value, np.ndarray) and value.dtype == np.float64 and value.ndim == 1
+
+
+def _bad(function: str, param: str, expected: str, value: object) -> None:
+    got = "nothing" if value is _MISSING else type_name(value)
+    raise ScriptError(f"{function}: argument '{param}' expected {expected}, got {got}")
+
+
+def _too_many(function: str, count: int, extra: tuple) -> None:
+    raise ScriptError(f"{function}: takes {count} arguments, got {count + len(extra)}")
+
+
+def _source(f: decl.Function) -> str:
+    names = [n for p in f.params for n in spread_names(p)]
+    lines = [f"def {f.module}_{f.name}({''.join(n + '=_MISSING, ' for n in names)}*extra):"]
+    lines.append(f"    if extra: _too_many({f.qualified!r}, {len(names)}, extra)")
+    call = []
+    for p in f.params:
+        if p.type is decl.UNIT:
+            lines.append(f"    {p.name} = _slot({p.name}, {f.qualified!r}, {p.name!r})")
+            call.append(p.name)
+            continue
+        for n in spread_names(p):
+            if p.type is not decl.ANY_UNIT:
+                test = _REFUSED[p.type.name].format(v=n)
+                lines.append(f"    if {test}: _bad({f.qualified!r}, {p.name!r}, {_expected(p.type)!r}, {n})")
+            call.append(n)
+    lines.append(f"    return _impl_{f.module}_{f.name}({', '.join(call)})")
+    return "\n".join(lines)
+
+
+def checked_calls(engine: ScriptEngine) -> dict[str, Callable]:
+    """``{"Unit.position": function, ...}`` for every declared function the engine implements."""
+    namespace: dict[str, object] = {
+        "_MISSING": _MISSING,
+        "_bad": _bad,
+        "_too_many": _too_many,
+        "_is_buffer": _is_buffer,
+        "_slot": engine.units.slot,
+    }
+    sources = []
+    for f in decl.functions():
+        if f.impl is not None:
+            namespace[f"_impl_{f.module}_{f.name}"] = getattr(engine, f.impl)
+            sources.append(_source(f))
+    exec(compile("\n\n".join(sources), "<loligo.script calls>", "exec"), namespace)  # noqa: S102
+    return {f.qualified: namespace[f"{f.module}_{f.name}"] for f in decl.functions() if f.impl is not None}
