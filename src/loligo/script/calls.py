@@ -18,14 +18,16 @@ from loligo.script.engine import ScriptEngine
 from loligo.script.handles import type_name
 from loligo.script.lua_runtime import ScriptError
 
-# The check of one spread value ``{v}``: true when the value is refused.
+# The check of one spread value ``{v}``: true when the value is refused. The exact types first (what Lua
+# passes, and most Python), then NumPy scalars.
+_NOT_NUMBER = "(type({v}) is not float and type({v}) is not int and not _is_number({v}))"
 _REFUSED = {
-    decl.NUMBER.name: "(type({v}) is not float and type({v}) is not int)",
-    decl.INTEGER.name: "type({v}) is not int",
+    decl.NUMBER.name: _NOT_NUMBER,
+    decl.INTEGER.name: "(type({v}) is not int and not isinstance({v}, _np.integer))",
     decl.BOOLEAN.name: "type({v}) is not bool",
     decl.STRING.name: "type({v}) is not str",
-    decl.VECTOR3.name: "(type({v}) is not float and type({v}) is not int)",
-    decl.QUATERNION.name: "(type({v}) is not float and type({v}) is not int)",
+    decl.VECTOR3.name: _NOT_NUMBER,
+    decl.QUATERNION.name: _NOT_NUMBER,
     decl.BUFFER.name: "not _is_buffer({v})",
 }
 _MISSING = object()
@@ -40,6 +42,10 @@ def spread_names(param: decl.Param) -> list[str]:
 
 def _expected(t: decl.Type) -> str:
     return f"{t.name} ({t.doc})" if t.width > 1 else t.name
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, (np.floating, np.integer))
 
 
 def _is_buffer(value: object) -> bool:
@@ -81,6 +87,8 @@ def checked_calls(engine: ScriptEngine) -> dict[str, Callable]:
         "_bad": _bad,
         "_too_many": _too_many,
         "_is_buffer": _is_buffer,
+        "_is_number": _is_number,
+        "_np": np,
         "_slot": engine.units.slot,
     }
     sources = []

@@ -7,6 +7,8 @@ is refused with the function's name instead of reaching another object that reus
 
 from __future__ import annotations
 
+import lupa.luajit21 as lupa
+
 from loligo.script.lua_runtime import ScriptError
 
 SLOT_BITS = 24
@@ -66,4 +68,7 @@ def type_name(value: object) -> str:
     """The script-side name of a value's type, for error messages."""
     if value is None:
         return "nil"
+    lua_type = lupa.lua_type(value)  # a Lua table, function...: its Lua name
+    if lua_type is not None:
+        return lua_type
     return {bool: "boolean", int: "number", float: "number", str: "string"}.get(type(value), type(value).__name__)

@@ -83,7 +83,7 @@ class GameLoop:
         self.errors = 0  # frames with an error
         try:
             self.game = open_game(path, self.engine, gc_step_kb)
-            self._report([self._callback("init")])
+            self._report(0, [self._callback("init")])
         except BaseException:
             self.close()
             raise
@@ -97,6 +97,7 @@ class GameLoop:
     def step(self) -> None:
         """One frame."""
         engine = self.engine
+        frame = engine.frames  # what World.frame() reads during this frame
         t0 = perf_counter()
         errors = []
         with engine.recorder.scope("Script::update"):
@@ -113,18 +114,18 @@ class GameLoop:
             raise StrictStop(reload_error)
         errors.append(reload_error)
         engine.end_frame()
-        self._report(errors)
+        self._report(frame, errors)
         self.times.script.append((t1 - t0) * 1e3)
         self.times.engine.append((t2 - t1) * 1e3)
         self.times.gc.append((t3 - t2) * 1e3)
         self.times.frame.append((perf_counter() - t0) * 1e3)
 
-    def _report(self, errors: list[str | None]) -> None:
+    def _report(self, frame: int, errors: list[str | None]) -> None:
         errors = [e for e in errors if e]
         if errors:
             self.errors += 1
             more = f"\n({len(errors) - 1} more errors in this frame)" if len(errors) > 1 else ""
-            self.report(self.engine.frames, errors[0] + more)
+            self.report(frame, errors[0] + more)
 
     def run(self, frames: int, stop: Callable[[], bool] | None = None) -> None:
         """``frames`` frames (0: until ``stop()`` is true), then ``shutdown()``."""
