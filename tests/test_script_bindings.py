@@ -84,7 +84,9 @@ def test_a_stale_handle_is_an_error_naming_the_function_at_the_scripts_line(tmp_
 
 
 def test_a_reused_slot_does_not_revive_old_handles(tmp_path: Path) -> None:
-    script = "function init()\n  a = World.spawn(0, 0, 0, 0, 0)\n  World.destroy(a)\n  b = World.spawn(1, 5, 0, 0, 0)\nend\n"
+    script = (
+        "function init()\n  a = World.spawn(0, 0, 0, 0, 0)\n  World.destroy(a)\n  b = World.spawn(1, 5, 0, 0, 0)\nend\n"
+    )
     with lua_loop(tmp_path, script) as loop:
         a, b = loop.game.env.a, loop.game.env.b
         assert a != b and a % 2**24 == b % 2**24  # the same slot, another generation
@@ -103,6 +105,10 @@ def test_a_reused_slot_does_not_revive_old_handles(tmp_path: Path) -> None:
         ("World.spawn(9, 0, 0, 0, 0)", "World.spawn: clip 9 is outside 0..2"),
         ("Unit.position(true)", "Unit.position: argument 'unit' expected Unit, got boolean"),
         ("Unit.position(12345)", "Unit.position: argument 'unit' is a stale unit handle (the unit was destroyed)"),
+        ("Unit.heading(2 * 2^24)", "Unit.heading: argument 'unit' is a stale unit handle (the unit was destroyed)"),
+        ("Unit.set_position(World.spawn(0, 0, 0, 0, 0), 'a', 0, 0)",
+         "Unit.set_position: argument 'position' expected Vector3 (x, y, z), got string"),
+        ("Unit.set_heading(World.spawn(0, 0, 0, 0, 0))", "Unit.set_heading: argument 'heading' expected number, got nothing"),
         ("World.nop(1)", "World.nop: takes 0 arguments, got 1"),
         ("Events.send(3, 0, 0)", "Events.send: argument 'name' expected string, got number"),
         ("World.get_positions({})", "World.get_positions: argument 'buffer' expected Buffer (from World.buffer), got table"),
@@ -155,3 +161,27 @@ def test_python_api_outside_a_game_is_an_error() -> None:
     api.unbind()
     with pytest.raises(ScriptError, match="World.nop: no game is running"):
         api.World.nop()
+
+
+def test_lua_buffers_are_engine_memory_released_when_lua_collects_them(tmp_path: Path) -> None:
+    script = "function init()\n  for i = 1, 200 do local b = World.buffer(1000); b[999] = i end\n  collectgarbage('collect')\nend\n"
+    with lua_loop(tmp_path, script) as loop:
+        assert len(loop.engine.buffers) < 10
+        kept = loop.game.state.lua.eval("World.buffer(4)")
+        loop.game.state.lua.globals().kept = kept
+        assert (
+            loop.game.state.call(
+                loop.game.state.lua.eval("function() kept[3] = 2.5; return World.get_positions(kept) end")
+            )[1]
+            == 0
+        )
+        assert [a.tolist() for a in loop.engine.buffers.values() if a.size == 4] == [[0.0, 0.0, 0.0, 2.5]]
+
+
+def test_handles_forged_with_a_free_slots_generation_are_refused_in_python(tmp_path: Path) -> None:
+    script = "from loligo.script.api import World\n\ndef init():\n    World.destroy(World.spawn(0, 0, 0, 0, 0))\n"
+    with py_loop(tmp_path, script):
+        forged = 2 << 24  # slot 0 at its current (free) generation
+        assert not api.Unit.alive(forged)
+        with pytest.raises(ScriptError, match="Unit.position: argument 'unit' is a stale unit handle"):
+            api.Unit.position(forged)

@@ -70,7 +70,11 @@ def test_bad_input_is_one_line_and_exit_2(env: dict[str, str], tmp_path: Path, a
     (tmp_path / "notes.txt").write_text("x")
     (tmp_path / "broken").mkdir()
     (tmp_path / "broken" / "game.lua").write_text("}\n")
-    paths = {"NOTES": tmp_path / "notes.txt", "GAME": CROWD_GAME / "game.lua", "BROKEN": tmp_path / "broken" / "game.lua"}
+    paths = {
+        "NOTES": tmp_path / "notes.txt",
+        "GAME": CROWD_GAME / "game.lua",
+        "BROKEN": tmp_path / "broken" / "game.lua",
+    }
     done = loligo(env, "run", *[str(paths.get(a, a)) for a in args], "--headless")
     assert done.returncode == 2
     assert len(done.stderr.strip().splitlines()) == 1 and message in done.stderr

@@ -52,7 +52,7 @@ def test_world_matrices_follow_each_units_placement_and_free_instances_stay_out(
         b = engine.world_spawn(0, 0.0, 0.0, 0.0, 0.0)
         engine.world_destroy(b & 0xFFFFFF)
         engine.advance(1 / 60)
-        engine.unit_set_position(a & 0xFFFFFF, 5.0, 0.0, -3.0)
+        engine.positions[a & 0xFFFFFF] = (5.0, 0.0, -3.0)
         engine.advance(1 / 60)
         rows = engine.pools.bone_rows(0, engine._local[0])
         world = engine.pools.graph.world

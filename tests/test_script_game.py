@@ -86,7 +86,10 @@ def test_an_error_is_reported_once_per_frame_and_the_game_goes_on(tmp_path: Path
 
 def test_strict_stops_at_the_first_error(tmp_path: Path) -> None:
     (tmp_path / "game.lua").write_text("function update(dt)\n  error('boom')\nend\n")
-    with game_loop(tmp_path / "game.lua", strict=True) as loop, pytest.raises(StrictStop, match="update: game.lua:2: boom"):
+    with (
+        game_loop(tmp_path / "game.lua", strict=True) as loop,
+        pytest.raises(StrictStop, match="update: game.lua:2: boom"),
+    ):
         loop.run(5)
 
 
@@ -114,10 +117,13 @@ function update(dt) state.count = state.count + 1; mode = "v1" end
     reports: list = []
     with game_loop(game, reports) as loop:
         loop.run(3)
-        edit(game, """
+        edit(
+            game,
+            """
 local state = persistent("state", {count = 1000})
 function update(dt) state.count = state.count + 10; mode = "v2"; kept = state.count; seen = scratch end
-""")
+""",
+        )
         loop.step()  # runs v1, then reloads between frames
         loop.step()
         assert (loop.game.env.mode, loop.game.env.kept, loop.game.env.seen) == ("v2", 14, None)

@@ -60,7 +60,7 @@ def update(dt):
     n = World.get_positions(positions)
     World.get_headings(headings)
     slots = np.array(crowd["slots"])
-    xz = positions[:3 * n].reshape(n, 3)[slots][:, [0, 2]]
+    xz = positions[: 3 * n].reshape(n, 3)[slots][:, [0, 2]]
     delta = target - xz
     d = np.sqrt(delta[:, 0] * delta[:, 0] + delta[:, 1] * delta[:, 1])
     arrived = d < ARRIVE

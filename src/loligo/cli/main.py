@@ -32,6 +32,7 @@ def _register() -> None:
         bench_gameplay,
         bench_jobs,
         bench_runtime,
+        bench_script,
         bench_serialize,
         bench_sjson,
         clips,

@@ -61,7 +61,7 @@ def bind(engine: ScriptEngine) -> None:
     """Point every module's functions at ``engine``."""
     calls = checked_calls(engine)
     for f in decl.functions():
-        setattr(MODULES[f.module], f.name, calls[f.qualified] if f.impl is not None else _new_buffer)
+        setattr(MODULES[f.module], f.name, _new_buffer if f.native else calls[f.qualified])
 
 
 def unbind() -> None:

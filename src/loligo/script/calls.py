@@ -28,7 +28,6 @@ _REFUSED = {
     decl.STRING.name: "type({v}) is not str",
     decl.VECTOR3.name: _NOT_NUMBER,
     decl.QUATERNION.name: _NOT_NUMBER,
-    decl.BUFFER.name: "not _is_buffer({v})",
 }
 _MISSING = object()
 
@@ -48,8 +47,17 @@ def _is_number(value: object) -> bool:
     return isinstance(value, (np.floating, np.integer))
 
 
-def _is_buffer(value: object) -> bool:
-    return isinstance(value, np.ndarray) and value.dtype == np.float64 and value.ndim == 1
+def _buffer_of(buffers: dict[int, np.ndarray]) -> Callable:
+    """A buffer argument's array: a 1-D float64 NumPy array itself, or the one of a Lua buffer's address."""
+
+    def buffer(value: object, function: str, param: str) -> np.ndarray:
+        if type(value) is int and value in buffers:
+            return buffers[value]
+        if isinstance(value, np.ndarray) and value.dtype == np.float64 and value.ndim == 1:
+            return value
+        _bad(function, param, "Buffer (from World.buffer)", value)
+
+    return buffer
 
 
 def _bad(function: str, param: str, expected: str, value: object) -> None:
@@ -67,8 +75,9 @@ def _source(f: decl.Function) -> str:
     lines.append(f"    if extra: _too_many({f.qualified!r}, {len(names)}, extra)")
     call = []
     for p in f.params:
-        if p.type is decl.UNIT:
-            lines.append(f"    {p.name} = _slot({p.name}, {f.qualified!r}, {p.name!r})")
+        convert = {decl.UNIT: "_slot", decl.BUFFER: "_buffer"}.get(p.type)
+        if convert:
+            lines.append(f"    {p.name} = {convert}({p.name}, {f.qualified!r}, {p.name!r})")
             call.append(p.name)
             continue
         for n in spread_names(p):
@@ -76,17 +85,26 @@ def _source(f: decl.Function) -> str:
                 test = _REFUSED[p.type.name].format(v=n)
                 lines.append(f"    if {test}: _bad({f.qualified!r}, {p.name!r}, {_expected(p.type)!r}, {n})")
             call.append(n)
-    lines.append(f"    return _impl_{f.module}_{f.name}({', '.join(call)})")
+    if f.field is None:
+        lines.append(f"    return _impl_{f.module}_{f.name}({', '.join(call)})")
+        return "\n".join(lines)
+    width = (f.returns or (f.params[1].type,))[0].width
+    lines.append(f"    i = {call[0]} * {width}")
+    cells = [f"_field{f.field}[i + {k}]" for k in range(width)]
+    if f.returns:  # a read
+        lines.append(f"    return {', '.join(cells)}")
+    else:
+        lines.append(f"    {', '.join(cells)} = {', '.join(call[1:])}")
     return "\n".join(lines)
 
 
 def checked_calls(engine: ScriptEngine) -> dict[str, Callable]:
-    """``{"Unit.position": function, ...}`` for every declared function the engine implements."""
+    """``{"Unit.position": function, ...}`` for every declared function but the native ones."""
     namespace: dict[str, object] = {
         "_MISSING": _MISSING,
         "_bad": _bad,
         "_too_many": _too_many,
-        "_is_buffer": _is_buffer,
+        "_buffer": _buffer_of(engine.buffers),
         "_is_number": _is_number,
         "_np": np,
         "_slot": engine.units.slot,
@@ -95,6 +113,9 @@ def checked_calls(engine: ScriptEngine) -> dict[str, Callable]:
     for f in decl.functions():
         if f.impl is not None:
             namespace[f"_impl_{f.module}_{f.name}"] = getattr(engine, f.impl)
+        elif f.field is not None:
+            namespace[f"_field{f.field}"] = getattr(engine, f.field)
+        if not f.native:
             sources.append(_source(f))
     exec(compile("\n\n".join(sources), "<loligo.script calls>", "exec"), namespace)  # noqa: S102
-    return {f.qualified: namespace[f"{f.module}_{f.name}"] for f in decl.functions() if f.impl is not None}
+    return {f.qualified: namespace[f"{f.module}_{f.name}"] for f in decl.functions() if not f.native}

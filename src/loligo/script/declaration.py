@@ -7,7 +7,7 @@ ScriptEngine` that implements it (``impl``) or, for ``Buffer`` constructors, is 
 Types cross as the binding allows without a heap object per call: a ``Vector3`` is three numbers (x, y, z)
 and a ``Quaternion`` four (x, y, z, w), as arguments and as results (several values on the Lua stack, a tuple
 in Python); a ``Unit`` is a handle (a number packing a slot index and its generation); a ``Buffer`` is a flat
-array of float64 (a LuaJIT FFI ``double[?]`` in Lua, a NumPy array in Python) for bulk data.
+array of float64 (a LuaJIT FFI ``double*`` in Lua, a NumPy array in Python) for bulk data.
 """
 
 from __future__ import annotations
@@ -44,7 +44,11 @@ class Param:
 
 @dataclass(frozen=True)
 class Function:
-    """``module.name(params...) -> returns``; ``impl``: the engine method, None for a binding's native one."""
+    """``module.name(params...) -> returns``; ``impl``: the engine method, None for a binding's native one.
+
+    A ``field`` function reads (one Unit parameter) or writes (a Unit and a value) a unit's numbers in the
+    engine's array of that name (``array("d")``, a value's width per slot) with no engine method: each binding
+    generates the access itself (the Lua one through the FFI, never leaving LuaJIT)."""
 
     module: str
     name: str
@@ -52,6 +56,12 @@ class Function:
     returns: tuple[Type, ...]
     doc: str
     impl: str | None
+    field: str | None = None
+
+    @property
+    def native(self) -> bool:
+        """Made by each binding in its own terms (a buffer constructor): neither an engine method nor a field."""
+        return self.impl is None and self.field is None
 
     @property
     def qualified(self) -> str:
@@ -65,13 +75,17 @@ class Module:
     functions: tuple[Function, ...]
 
 
-def _fn(module: str, name: str, params: str, returns: str, doc: str, impl: str | None = "") -> Function:
+def _fn(
+    module: str, name: str, params: str, returns: str, doc: str, impl: str | None = "", field: str | None = None
+) -> Function:
     """A function from ``"unit: Unit, x: number"`` and ``"Vector3, number"``; ``impl`` defaults to
-    ``module_name`` in snake case (``Unit.set_position`` -> ``unit_set_position``)."""
+    ``module_name`` in snake case (``World.spawn`` -> ``world_spawn``)."""
     by_name = {t.name: t for t in TYPES}
     plist = tuple(Param(p.split(":")[0].strip(), by_name[p.split(":")[1].strip()]) for p in params.split(",") if p)
     rlist = tuple(by_name[r.strip()] for r in returns.split(",") if r)
     default = f"{_snake(module)}_{name}"
+    if field:
+        return Function(module, name, plist, rlist, doc, None, field)
     return Function(module, name, plist, rlist, doc, default if impl == "" else impl)
 
 
@@ -100,7 +114,8 @@ MODULES = (
             "The number given as `loligo run --set name=value`, else `default`."),
         _fn("World", "nop", "", "", "Does nothing: the cost of one call into the engine."),
         _fn("World", "buffer", "size: integer", "Buffer",
-            "A new buffer of `size` float64 zeros (Lua: an FFI `double[?]`, 0-based; Python: a NumPy array).",
+            "A new buffer of `size` float64 zeros (Lua: an FFI `double*`, 0-based, unchecked bounds; Python: a NumPy "
+            "array).",
             impl=None),
         _fn("World", "get_positions", "buffer: Buffer", "integer",
             "Write every slot's position into `buffer` (x, y, z at 3 * slot; dead slots 0) and return the slot count."),
@@ -114,10 +129,11 @@ MODULES = (
     Module("Unit", "One unit (a character): where it is and which way it faces.", (
         _fn("Unit", "alive", "unit: Unit?", "boolean", "Whether the handle still names a unit (never an error)."),
         _fn("Unit", "slot", "unit: Unit", "integer", "The unit's slot: its place in bulk arrays."),
-        _fn("Unit", "position", "unit: Unit", "Vector3", "Position in metres."),
-        _fn("Unit", "set_position", "unit: Unit, position: Vector3", "", "Move the unit (metres)."),
-        _fn("Unit", "heading", "unit: Unit", "number", "Radians about +Y (0 faces +Z)."),
-        _fn("Unit", "set_heading", "unit: Unit, heading: number", "", "Turn the unit (radians about +Y)."),
+        _fn("Unit", "position", "unit: Unit", "Vector3", "Position in metres.", field="_pos"),
+        _fn("Unit", "set_position", "unit: Unit, position: Vector3", "", "Move the unit (metres).", field="_pos"),
+        _fn("Unit", "heading", "unit: Unit", "number", "Radians about +Y (0 faces +Z).", field="_head"),
+        _fn("Unit", "set_heading", "unit: Unit, heading: number", "", "Turn the unit (radians about +Y).",
+            field="_head"),
         _fn("Unit", "rotation", "unit: Unit", "Quaternion", "The unit's rotation (its heading about +Y)."),
         _fn("Unit", "bone_count", "unit: Unit", "integer", "Bones of the clip the unit plays."),
         _fn("Unit", "bone_position", "unit: Unit, bone: integer", "Vector3",

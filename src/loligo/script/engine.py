@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import random
+from array import array
 from collections import deque
 from dataclasses import dataclass
 from time import perf_counter
@@ -53,8 +54,14 @@ class ScriptEngine:
         self.clip_names = list(clip_names) if clip_names else [c.name or f"clip{i}" for i, c in enumerate(clips)]
         self.recorder = recorder
         self.units = HandleTable(max_units)
-        self.positions = np.zeros((max_units, 3))
-        self.headings = np.zeros(max_units)
+        # Plain double arrays (a script reads one unit's numbers several times faster than from NumPy), seen
+        # by NumPy as `positions (max_units, 3)` and `headings (max_units,)` for the bulk calls and the frame.
+        self._pos = array("d", bytes(24 * max_units))
+        self._head = array("d", bytes(8 * max_units))
+        self.positions = np.frombuffer(self._pos).reshape(max_units, 3)
+        self.headings = np.frombuffer(self._head)
+        self.alive = np.zeros(max_units, bool)
+        self.buffers: dict[int, np.ndarray] = {}  # Lua buffers by address (their memory is these arrays)
         self._clip = [0] * max_units
         self._local = [0] * max_units  # the unit's instance in its clip's pool
         self.jobs = JobSystem(threads)
@@ -112,6 +119,7 @@ class ScriptEngine:
         slot, handle = self.units.create("World.spawn")
         self.positions[slot] = (x, y, z)
         self.headings[slot] = heading
+        self.alive[slot] = True
         self._clip[slot] = clip
         self._local[slot] = self.pools.acquire(clip, slot, 0.0, 1.0)
         return handle
@@ -120,6 +128,7 @@ class ScriptEngine:
         self.pools.release(self._clip[slot], self._local[slot])
         self.positions[slot] = 0.0
         self.headings[slot] = 0.0
+        self.alive[slot] = False
         self.units.destroy(slot)
 
     def world_unit_count(self) -> int:
@@ -152,6 +161,16 @@ class ScriptEngine:
     def world_nop(self) -> None:
         return None
 
+    def new_lua_buffer(self, size: int) -> int:
+        """The address of ``size`` new float64 zeros for a Lua ``World.buffer`` (kept until released)."""
+        memory = np.zeros(max(1, size))
+        address = memory.ctypes.data
+        self.buffers[address] = memory[:size]
+        return address
+
+    def release_lua_buffer(self, address: int) -> None:
+        self.buffers.pop(address, None)
+
     def world_get_positions(self, buffer: np.ndarray) -> int:
         used = self.units.used
         if buffer.size < 3 * used:
@@ -164,11 +183,7 @@ class ScriptEngine:
             raise ScriptError(
                 f"World.set_positions: count {count} must be in 0..{self.units.used} and the buffer hold 3 * count numbers"
             )
-        alive = self._alive(count)
-        self.positions[:count][alive] = buffer[: 3 * count].reshape(count, 3)[alive]
-
-    def _alive(self, count: int) -> np.ndarray:
-        return (np.array(self.units.generations[:count]) & 1).astype(bool)
+        np.copyto(self.positions[:count], buffer[: 3 * count].reshape(count, 3), where=self.alive[:count, None])
 
     def world_get_headings(self, buffer: np.ndarray) -> int:
         used = self.units.used
@@ -182,8 +197,7 @@ class ScriptEngine:
             raise ScriptError(
                 f"World.set_headings: count {count} must be in 0..{self.units.used} and the buffer hold count numbers"
             )
-        alive = self._alive(count)
-        self.headings[:count][alive] = buffer[:count][alive]
+        np.copyto(self.headings[:count], buffer[:count], where=self.alive[:count])
 
     # -- Unit ----------------------------------------------------------------------------------------------
 
@@ -193,22 +207,8 @@ class ScriptEngine:
     def unit_slot(self, slot: int) -> int:
         return slot
 
-    def unit_position(self, slot: int) -> tuple[float, float, float]:
-        p = self.positions[slot]
-        return float(p[0]), float(p[1]), float(p[2])
-
-    def unit_set_position(self, slot: int, x: float, y: float, z: float) -> None:
-        p = self.positions[slot]
-        p[0], p[1], p[2] = x, y, z
-
-    def unit_heading(self, slot: int) -> float:
-        return float(self.headings[slot])
-
-    def unit_set_heading(self, slot: int, heading: float) -> None:
-        self.headings[slot] = heading
-
     def unit_rotation(self, slot: int) -> tuple[float, float, float, float]:
-        half = 0.5 * float(self.headings[slot])
+        half = 0.5 * self._head[slot]
         return 0.0, math.sin(half), 0.0, math.cos(half)
 
     def unit_bone_count(self, slot: int) -> int:
@@ -220,7 +220,8 @@ class ScriptEngine:
             raise ScriptError(f"Unit.bone_position: bone {bone} is outside 0..{bones - 1}")
         rows = self.pools.bone_rows(self._clip[slot], self._local[slot])
         if rows is None:
-            return self.unit_position(slot)
+            p = self.positions[slot]
+            return float(p[0]), float(p[1]), float(p[2])
         t = self.pools.graph.world[rows[0] + bone, :, 3]
         return float(t[0]), float(t[1]), float(t[2])
 

@@ -7,6 +7,8 @@ is refused with the function's name instead of reaching another object that reus
 
 from __future__ import annotations
 
+from array import array
+
 import lupa.luajit21 as lupa
 
 from loligo.script.lua_runtime import ScriptError
@@ -22,7 +24,8 @@ class HandleTable:
         if not 0 < capacity <= SLOT_MASK + 1:
             raise ValueError(f"capacity must be in 1..{SLOT_MASK + 1}, got {capacity}")
         self.capacity = capacity
-        self.generations = [0] * capacity  # even: free, odd: alive
+        # Even: free, odd: alive. A plain uint32 array: the Lua binding checks handles in it through the FFI.
+        self.generations = array("I", bytes(4 * capacity))
         self._free: list[int] = []
         self.used = 0  # slots ever used: the highest slot index + 1
         self.alive = 0
@@ -53,7 +56,7 @@ class HandleTable:
         if type(handle) is not int:
             raise ScriptError(f"{function}: argument '{param}' expected Unit, got {type_name(handle)}")
         slot = handle & SLOT_MASK
-        if slot >= self.used or handle >> SLOT_BITS != self.generations[slot] or handle < 0:
+        if slot >= self.used or handle >> SLOT_BITS != self.generations[slot] or not handle >> SLOT_BITS & 1:
             raise ScriptError(f"{function}: argument '{param}' is a stale unit handle (the unit was destroyed)")
         return slot
 
@@ -61,7 +64,7 @@ class HandleTable:
         if type(handle) is not int or handle < 0:
             return False
         slot = handle & SLOT_MASK
-        return slot < self.used and handle >> SLOT_BITS == self.generations[slot]
+        return slot < self.used and handle >> SLOT_BITS == self.generations[slot] and bool(handle >> SLOT_BITS & 1)
 
 
 def type_name(value: object) -> str:

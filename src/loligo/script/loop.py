@@ -19,7 +19,7 @@ import numpy as np
 from loligo.anim.runtime import CompressedClip
 from loligo.errors import LoligoError
 from loligo.script.engine import ScriptEngine
-from loligo.script.lua_game import LuaGame
+from loligo.script.lua_game import Log, LuaGame
 from loligo.script.lua_runtime import ScriptError
 from loligo.script.python_game import PythonGame
 
@@ -48,15 +48,15 @@ class FrameTimes:
         return out
 
 
-def open_game(path: Path, engine: ScriptEngine, gc_step_kb: int = 0) -> LuaGame | PythonGame:
+def open_game(path: Path, engine: ScriptEngine, gc_step_kb: int = 0, log: Log = print) -> LuaGame | PythonGame:
     """The game of a ``.lua`` or ``.py`` file, loaded and bound to ``engine``."""
     path = Path(path)
     if not path.is_file():
         raise LoligoError(f"{path}: no such game script")
     if path.suffix == ".lua":
-        return LuaGame(path, engine, gc_step_kb)
+        return LuaGame(path, engine, gc_step_kb, log)
     if path.suffix == ".py":
-        return PythonGame(path, engine)
+        return PythonGame(path, engine, log)
     raise LoligoError(f"{path}: expected a game script ending in .lua or .py")
 
 
@@ -75,6 +75,7 @@ class GameLoop:
         seed: int = 0,
         settings: dict[str, float] | None = None,
         report: Reporter | None = None,
+        log: Log = print,
     ) -> None:
         self.dt, self.strict = dt, strict
         self.report = report or (lambda frame, message: None)
@@ -82,7 +83,7 @@ class GameLoop:
         self.times = FrameTimes()
         self.errors = 0  # frames with an error
         try:
-            self.game = open_game(path, self.engine, gc_step_kb)
+            self.game = open_game(path, self.engine, gc_step_kb, log)
             self._report(0, [self._callback("init")])
         except BaseException:
             self.close()

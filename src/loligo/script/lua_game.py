@@ -10,6 +10,7 @@ old code running and reports the error.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +19,13 @@ from loligo.script.lua_binding import bind_lua
 from loligo.script.lua_runtime import LuaState, ScriptError, new_lua_state
 
 _HOST = r"""
+local log = ...
+local select, tostring, concat = select, tostring, table.concat
+function print(...)  -- to the game loop's log, not the process's stdout
+  local parts = {}
+  for i = 1, select("#", ...) do parts[i] = tostring((select(i, ...))) end
+  log(concat(parts, "\t"))
+end
 local registry = {}
 function persistent(name, default)
   if type(name) ~= "string" then error("persistent: argument 'name' expected string, got " .. type(name), 2) end
@@ -42,18 +50,19 @@ end
 return new_env, gc_step
 """
 
-CALLBACKS = ("init", "update", "on_event", "shutdown")
+Log = Callable[[str], None]
 
 
 class LuaGame:
     """The Lua script ``path`` (its folder is the game folder) bound to ``engine``. ``gc_step_kb``: the
-    collector's work per frame in kilobytes (0: LuaJIT's own incremental collector, run as memory grows)."""
+    collector's work per frame in kilobytes (0: LuaJIT's own incremental collector, run as memory grows).
+    ``print`` in the script goes to ``log``."""
 
-    def __init__(self, path: Path, engine: ScriptEngine, gc_step_kb: int = 0) -> None:
+    def __init__(self, path: Path, engine: ScriptEngine, gc_step_kb: int = 0, log: Log = print) -> None:
         self.path = Path(path)
         self.state: LuaState = new_lua_state(self.path.parent)
         self._make_event = bind_lua(self.state, engine)
-        self._new_env, self._gc_step = self.state.run_chunk(_HOST, "host")
+        self._new_env, self._gc_step = self.state.run_chunk(_HOST, "host", log)
         self.gc_step_kb = gc_step_kb
         if gc_step_kb:
             self.state.lua.eval("collectgarbage")("stop")

@@ -7,6 +7,7 @@ Lua: ``game.py:42: NameError: name 'x' is not defined`` and the traceback of the
 from __future__ import annotations
 
 import traceback
+from collections.abc import Callable
 from pathlib import Path
 
 from loligo.script import api
@@ -15,18 +16,23 @@ from loligo.script.lua_runtime import ScriptError
 
 
 class PythonGame:
-    """The Python script ``path`` bound to ``engine`` (one at a time: ``loligo.script.api`` is one module)."""
+    """The Python script ``path`` bound to ``engine`` (one at a time: ``loligo.script.api`` is one module);
+    ``print`` in the script goes to ``log``."""
 
     gc_step_kb = 0
 
-    def __init__(self, path: Path, engine: ScriptEngine) -> None:
+    def __init__(self, path: Path, engine: ScriptEngine, log: Callable[[str], None] = print) -> None:
         self.path = Path(path)
         api.bind(engine)
         try:
             source = self.path.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise ScriptError(f"{self.path}: cannot read the game script: {exc}") from None
-        self.env: dict[str, object] = {"__name__": "game", "__file__": str(self.path)}
+        self.env: dict[str, object] = {
+            "__name__": "game",
+            "__file__": str(self.path),
+            "print": lambda *args, sep=" ", **_: log(sep.join(map(str, args))),  # to the loop's log, as in Lua
+        }
         try:
             code = compile(source, self.path.name, "exec")
         except SyntaxError as exc:
