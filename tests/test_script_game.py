@@ -154,3 +154,21 @@ end
     assert grew > 50  # nothing was collected while the script ran: the collector is stopped during update
     assert max(memory[100:]) < 4 * max(memory[:20])  # and the per-frame steps keep up with the garbage
     assert max(memory) < 8 * 1024
+
+
+def test_render_draws_the_scripts_world_and_takes_its_camera(tmp_path: Path) -> None:
+    (tmp_path / "game.lua").write_text("""
+function init() for i = 1, 6 do World.spawn(i % 3, i, 0, 0, 0) end end
+function update(dt)
+  if World.frame() == 1 then Render.set_camera(0, 3, 12, 0, 1, 0) end
+  draws = Render.draw_count()
+end
+""")
+    with game_loop(tmp_path / "game.lua", render=("null", (320, 180))) as loop:
+        loop.run(3)
+        renderer = loop.engine.renderer.renderer
+        assert loop.game.env.draws == renderer.last.draws >= 2  # the ground and the characters
+        assert renderer.camera.eye == (0, 3, 12) and renderer.scene.graph is loop.engine.pools.graph
+    with game_loop(tmp_path / "game.lua") as loop:  # headless: the calls do nothing
+        loop.run(2)
+        assert loop.game.env.draws == 0

@@ -19,6 +19,7 @@ from loligo.cli.apps import app
 from loligo.cli.demo import _shipped_clips
 from loligo.cli.output import wide_console
 from loligo.errors import LoligoError
+from loligo.render import BACKENDS
 from loligo.script.loop import GameLoop, StrictStop
 
 _SIZE = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*(kb|mb)\s*$", re.IGNORECASE)
@@ -57,7 +58,10 @@ def _report(frame: int, message: str) -> None:
 def run(
     game: Path = typer.Argument(..., help="The game script: a .lua file (sandboxed LuaJIT) or a .py file."),
     frames: int = typer.Option(300, min=0, help="Frames to run (0: until Ctrl-C, which ends after the current frame)."),
-    headless: bool = typer.Option(False, "--headless", help="No window (the only mode until the renderer lands)."),
+    headless: bool = typer.Option(False, "--headless", help="No window (there is no windowed mode yet)."),
+    render: str | None = typer.Option(
+        None, "--render", help="Draw every frame with the renderer's back-end: null (front end only) or gl."
+    ),
     dt: float = typer.Option(1.0 / 60.0, min=0.0, help="Seconds of game time per frame."),
     strict: bool = typer.Option(False, "--strict", help="Stop at the first script error (exit 2) instead of going on."),
     gc_step: str = typer.Option(
@@ -72,11 +76,13 @@ def run(
     """Run a game script: init(), then each frame on_event(event) for last frame's events, update(dt) and the
     engine (animation, scene graph); shutdown() at the end. Script errors are reported once per frame."""
     kb = parse_kilobytes(gc_step)
+    if render not in (None, *BACKENDS):
+        raise LoligoError(f"--render {render!r}: expected one of {', '.join(BACKENDS)}")
     values = parse_settings(settings)
     if profile and not profile.resolve().parent.is_dir():
         raise LoligoError(f"{profile}: cannot write: the folder does not exist")
     if not headless:
-        Console(stderr=True).print("no renderer yet: running headless", highlight=False)
+        Console(stderr=True).print("no window yet: running headless", highlight=False)
     stop = threading.Event()
     previous = signal.signal(signal.SIGINT, lambda *_: stop.set())
     try:
@@ -84,7 +90,7 @@ def run(
             clips = _shipped_clips(progress)
             with profiler.session(trace_path=profile), GameLoop(
                 game, clips, strict=strict, gc_step_kb=kb if game.suffix == ".lua" else 0, threads=threads,
-                seed=seed, settings=values, dt=dt, report=_report,
+                seed=seed, settings=values, dt=dt, report=_report, render=(render, (640, 360)) if render else None,
             ) as loop:  # fmt: skip
                 task = progress.add_task(f"{game.name}", total=frames or None)
                 loop.run(frames, stop=lambda: progress.advance(task) or stop.is_set())

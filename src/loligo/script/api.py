@@ -55,6 +55,7 @@ Vector3 = MODULES["Vector3"]
 Quaternion = MODULES["Quaternion"]
 Profiler = MODULES["Profiler"]
 Events = MODULES["Events"]
+Render = MODULES["Render"]
 
 
 def bind(engine: ScriptEngine) -> None:
@@ -69,4 +70,15 @@ def unbind() -> None:
         module.unbind()
 
 
-__all__ = ["AnimationPlayer", "Event", "Events", "Profiler", "Quaternion", "Unit", "Vector3", "World", "bind"]
+__all__ = [
+    "AnimationPlayer",
+    "Event",
+    "Events",
+    "Profiler",
+    "Quaternion",
+    "Render",
+    "Unit",
+    "Vector3",
+    "World",
+    "bind",
+]

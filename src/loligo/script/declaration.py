@@ -165,6 +165,11 @@ MODULES = (
         _fn("Profiler", "end_scope", "", "", "Close the innermost scope the script opened."),
         _fn("Profiler", "counter", "name: string, value: number", "", "Record a counter for this frame."),
     )),
+    Module("Render", "The renderer's view of the world (`loligo run --render null|gl`); without one these do nothing.", (
+        _fn("Render", "set_camera", "eye: Vector3, target: Vector3", "",
+            "Look from `eye` at `target` (metres); by default the camera frames the units of the first frame."),
+        _fn("Render", "draw_count", "", "integer", "Draw calls of the last frame drawn (0 without a renderer)."),
+    )),
     Module("Events", "Events between frames: sent now, delivered to `on_event` at the start of the next frame.", (
         _fn("Events", "send", "name: string, unit: Unit, value: number", "",
             "Queue an event; each is delivered once, in the order sent, as a table (Lua) or an "

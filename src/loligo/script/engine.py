@@ -23,6 +23,7 @@ from loligo.jobs import JobSystem
 from loligo.script.clip_pools import ClipPools
 from loligo.script.handles import HandleTable
 from loligo.script.lua_runtime import ScriptError
+from loligo.script.script_render import ScriptRenderer
 
 
 @dataclass(frozen=True, slots=True)
@@ -37,7 +38,8 @@ class Event:
 class ScriptEngine:
     """Units with handles (at most ``max_units``), the clips they play (``clip_names`` for ``World.clip_name``),
     the event queue, a seeded random generator, and the frame: animation, then scene graph, on a job system of
-    ``threads`` threads. Scopes and counters go to ``recorder``."""
+    ``threads`` threads, then with ``render = (backend, (width, height))`` the renderer. Scopes and counters go
+    to ``recorder``."""
 
     def __init__(
         self,
@@ -47,6 +49,7 @@ class ScriptEngine:
         max_units: int = 65536,
         seed: int = 0,
         settings: dict[str, float] | None = None,
+        render: tuple[str, tuple[int, int]] | None = None,
         kernel_jobs: int = 10,
         recorder: profiler.Recorder = profiler.recorder,
     ) -> None:
@@ -66,6 +69,7 @@ class ScriptEngine:
         self._local = [0] * max_units  # the unit's instance in its clip's pool
         self.jobs = JobSystem(threads)
         self.pools = ClipPools(self.clips, self.jobs, kernel_jobs, recorder.scope)
+        self.renderer = ScriptRenderer(self.pools, *render, recorder) if render else None
         self.events: deque[Event] = deque()
         self._random = random.Random(seed)
         self.settings = dict(settings or {})
@@ -75,6 +79,8 @@ class ScriptEngine:
         self.animation_seconds = 0.0  # of the last frame: the engine's own work, not the script's
 
     def close(self) -> None:
+        if self.renderer:
+            self.renderer.close()
         self.jobs.close()
 
     def __enter__(self) -> ScriptEngine:
@@ -88,6 +94,8 @@ class ScriptEngine:
         t0 = perf_counter()
         used = self.units.used
         self.pools.frame(dt, self.positions[:used], self.headings[:used], SYSTEMS)
+        if self.renderer:
+            self.renderer.render()
         self.game_time += dt
         self.frames += 1
         self.animation_seconds = perf_counter() - t0
@@ -303,6 +311,13 @@ class ScriptEngine:
 
     def profiler_counter(self, name: str, value: float) -> None:
         self.recorder.counter(name, value)
+
+    def render_set_camera(self, ex: float, ey: float, ez: float, tx: float, ty: float, tz: float) -> None:
+        if self.renderer:
+            self.renderer.set_camera((ex, ey, ez), (tx, ty, tz))
+
+    def render_draw_count(self) -> int:
+        return self.renderer.draws if self.renderer else 0
 
     def events_send(self, name: str, slot: int, value: float) -> None:
         self.post_event(name, self.units.handle(slot), value)

@@ -74,12 +74,13 @@ class GameLoop:
         threads: int | None = 1,
         seed: int = 0,
         settings: dict[str, float] | None = None,
+        render: tuple[str, tuple[int, int]] | None = None,
         report: Reporter | None = None,
         log: Log = print,
     ) -> None:
         self.dt, self.strict = dt, strict
         self.report = report or (lambda frame, message: None)
-        self.engine = ScriptEngine(clips, clip_names, threads=threads, seed=seed, settings=settings)
+        self.engine = ScriptEngine(clips, clip_names, threads=threads, seed=seed, settings=settings, render=render)
         self.times = FrameTimes()
         self.errors = 0  # frames with an error
         try:
