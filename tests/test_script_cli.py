@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -11,15 +10,7 @@ from pathlib import Path
 import pytest
 from script_helpers import CROWD_GAME
 
-from loligo.data import compiled_clips
 from loligo.profiler.chrome_trace import load_chrome_trace
-
-
-@pytest.fixture(scope="module")
-def env(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
-    cache = tmp_path_factory.mktemp("cache")
-    compiled_clips(cache)
-    return {**os.environ, "LOLIGO_CACHE_DIR": str(cache), "COLUMNS": "120"}
 
 
 def loligo(env: dict[str, str], *args: str) -> subprocess.CompletedProcess:
