@@ -86,32 +86,35 @@ def _python_cases() -> dict[str, Callable[[int], None]]:
     }
 
 
-def _best_us(run: Callable[[int], None], n: int, repeats: int) -> float:
-    best = float("inf")
+def _best_us(cases: dict[str, Callable[[int], None]], calls: int, repeats: int) -> dict[str, float]:
+    """Microseconds per call of each case, the best of ``repeats`` rounds; the cases take turns within a round
+    so that load from other processes falls on all of them alike."""
+    best = dict.fromkeys(cases, float("inf"))
     for _ in range(repeats):
-        t0 = perf_counter()
-        run(n)
-        best = min(best, perf_counter() - t0)
-    return best / n * 1e6
+        for name, run in cases.items():
+            n = calls if "1000" not in name else max(1, calls // 1000)
+            t0 = perf_counter()
+            run(n)
+            best[name] = min(best[name], (perf_counter() - t0) / n * 1e6)
+    return best
 
 
 def call_costs(clips: list[CompressedClip], calls: int, repeats: int, folder: Path) -> list[dict]:
     """Microseconds per call of each case from Lua and from Python (the 1000-position cases: per 1000
     positions), and the ratio to the language's baseline call (to 1000 of them for the 1000-position cases)."""
-    rows = []
     (folder / "calls.lua").write_text(_LUA_CASES.replace("cases =", "function init() cases =") + "end\n")
     (folder / "calls.py").write_text("")
+    rows = []
     with GameLoop(folder / "calls.lua", clips, log=_quiet) as loop:
         loop.game.state.lua.globals().plain = _empty  # the baseline: lupa's own cost of a Lua -> Python call
-        cases = loop.game.env.cases
-        for name in ("empty Lua function", "plain Python function (lupa alone)", "World.nop", "Unit.position",
-                     "1000 x Unit.set_position", "World.set_positions (1000)"):  # fmt: skip
-            n = calls if "1000" not in name else max(1, calls // 1000)
-            rows.append({"language": "Lua", "case": name, "us": _best_us(cases[name], n, repeats)})
+        lua_cases = loop.game.env.cases
+        names = ("empty Lua function", "plain Python function (lupa alone)", "World.nop", "Unit.position",
+                 "1000 x Unit.set_position", "World.set_positions (1000)")  # fmt: skip
+        timed = _best_us({name: lua_cases[name] for name in names}, calls, repeats)
+        rows += [{"language": "Lua", "case": name, "us": us} for name, us in timed.items()]
     with GameLoop(folder / "calls.py", clips, log=_quiet):
-        for name, run in _python_cases().items():
-            n = calls if "1000" not in name else max(1, calls // 1000)
-            rows.append({"language": "Python", "case": name, "us": _best_us(run, n, repeats)})
+        timed = _best_us(_python_cases(), calls, repeats)
+        rows += [{"language": "Python", "case": name, "us": us} for name, us in timed.items()]
     baseline = {"Lua": "plain Python function (lupa alone)", "Python": "empty Python function"}
     for row in rows:
         base = next(r for r in rows if r["language"] == row["language"] and r["case"] == baseline[row["language"]])
