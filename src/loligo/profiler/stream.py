@@ -17,21 +17,27 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import selectors
 import socket
 import struct
 import threading
+import time
 from collections import deque
 from collections.abc import Iterator
 from typing import Any, NoReturn
 
 from loligo.errors import FormatError, LoligoError
+from loligo.io.json_limits import parse_json
 from loligo.profiler.recorder import Frame, ThreadTrack
 
 FORMAT_NAME = "loligo-profile"
 FORMAT_VERSION = 1
 MAX_RECORD_BYTES = 64 << 20  # a frame of a million scopes is ~50 MB; anything larger is a corrupt length
+MAX_RECORD_DEPTH = 8  # a frame record nests 5 deep (record, threads, thread, scopes, scope)
+MAX_VIEWERS = 64
+ACCEPT_BACKOFF_SECONDS = 0.1
 _LENGTH = struct.Struct("<I")
 
 
@@ -46,7 +52,8 @@ def hello_record() -> dict[str, Any]:
 
 
 def frame_record(frame: Frame) -> dict[str, Any]:
-    """The JSON record of a frame (scopes and counters as arrays to keep records small)."""
+    """The JSON record of a frame (scopes and counters as arrays to keep records small); a counter sample that
+    is NaN or infinite is left out (JSON has no such number and a plot no such point)."""
     return {
         "type": "frame",
         "index": frame.index,
@@ -57,7 +64,7 @@ def frame_record(frame: Frame) -> dict[str, Any]:
                 "tid": t.tid,
                 "name": t.name,
                 "scopes": [list(s) for s in t.scopes],
-                "counters": [list(c) for c in t.counters],
+                "counters": [list(c) for c in t.counters if math.isfinite(c[2])],
             }
             for t in frame.threads
         ],
@@ -95,11 +102,8 @@ class RecordDecoder:
         return out
 
     def _parse(self, body: bytes) -> dict[str, Any]:
-        where = f"offset {self._offset}"
-        try:
-            record = json.loads(body.decode())
-        except (UnicodeDecodeError, ValueError) as exc:
-            raise FormatError(f"record is not UTF-8 JSON ({exc})", self.source, where) from None
+        where = f"record at offset {self._offset}"
+        record = parse_json(body, self.source, where, max_depth=MAX_RECORD_DEPTH)
         if not isinstance(record, dict) or not isinstance(record.get("type"), str):
             raise FormatError('expected a JSON object with a string "type"', self.source, where)
         return record
@@ -180,11 +184,15 @@ class _Client:
 class ProfileServer:
     """Serve frames to every viewer that connects to ``host:port`` (port 0 picks a free one: see ``port``).
 
-    ``max_queued`` bounds both the frames waiting to be encoded and the records waiting for each viewer.
+    ``max_queued`` bounds both the frames waiting to be encoded and the records waiting for each viewer;
+    at most ``max_viewers`` are served at once, further connections are closed and counted in ``refused``
+    (as are those the process has no file descriptor for: accepting pauses briefly and resumes).
     Use as a sink: ``recorder.add_sink(server.publish)``; ``close()`` (or ``with``) stops it.
     """
 
-    def __init__(self, host: str = "127.0.0.1", port: int = 0, max_queued: int = 64) -> None:
+    def __init__(
+        self, host: str = "127.0.0.1", port: int = 0, max_queued: int = 64, max_viewers: int = MAX_VIEWERS
+    ) -> None:
         try:
             self._listener = socket.create_server((host, port))
         except OSError as exc:
@@ -194,12 +202,19 @@ class ProfileServer:
         self.port: int = self._listener.getsockname()[1]
         self.max_queued = max_queued
         self.dropped = 0  # frames dropped before encoding (sender thread behind); per viewer: client_stats()
+        self.max_viewers = max_viewers
+        self.refused = 0  # connections refused: over max_viewers, or no file descriptor left to accept them
+        self._accept_paused_until = 0.0
         self._inbox: deque[Frame] = deque()
         self._wake_recv, self._wake_send = socket.socketpair()
         self._wake_recv.setblocking(False)
         self._wake_send.setblocking(False)
         self._clients: dict[socket.socket, _Client] = {}
         self._closing = False
+        # Made here, not on the thread: with no descriptor left this fails now, as one error, not in the thread.
+        self._selector = selectors.DefaultSelector()
+        self._selector.register(self._listener, selectors.EVENT_READ, "accept")
+        self._selector.register(self._wake_recv, selectors.EVENT_READ, "wake")
         self._thread = threading.Thread(target=self._run, name="profiler-stream", daemon=True)
         self._thread.start()
 
@@ -248,12 +263,17 @@ class ProfileServer:
         self._wake_send.close()
 
     def _run(self) -> None:
-        selector = selectors.DefaultSelector()
-        selector.register(self._listener, selectors.EVENT_READ, "accept")
-        selector.register(self._wake_recv, selectors.EVENT_READ, "wake")
+        selector = self._selector
         try:
             while not self._closing:
-                for key, mask in selector.select(timeout=1.0):
+                timeout = 1.0
+                if self._accept_paused_until:
+                    timeout = self._accept_paused_until - time.monotonic()
+                    if timeout <= 0:
+                        selector.register(self._listener, selectors.EVENT_READ, "accept")
+                        self._accept_paused_until = 0.0
+                        timeout = 1.0
+                for key, mask in selector.select(timeout=timeout):
                     if key.data == "accept":
                         self._accept(selector)
                     elif key.data == "wake":
@@ -270,13 +290,26 @@ class ProfileServer:
             selector.close()
 
     def _accept(self, selector: selectors.BaseSelector) -> None:
-        with contextlib.suppress(BlockingIOError):
+        try:
             sock, address = self._listener.accept()
-            sock.setblocking(False)
-            client = _Client(sock, f"{address[0]}:{address[1]}")
-            client.queue.append(encode_record(hello_record()))
-            self._clients[sock] = client
-            selector.register(sock, selectors.EVENT_READ | selectors.EVENT_WRITE, client)
+        except BlockingIOError:
+            return
+        except OSError:
+            # Out of file descriptors (EMFILE) or kernel memory: the pending connection stays queued and the
+            # listener readable, so stop watching it for a while instead of spinning; then accept again.
+            self.refused += 1
+            selector.unregister(self._listener)
+            self._accept_paused_until = time.monotonic() + ACCEPT_BACKOFF_SECONDS
+            return
+        if len(self._clients) >= self.max_viewers:
+            self.refused += 1
+            sock.close()
+            return
+        sock.setblocking(False)
+        client = _Client(sock, f"{address[0]}:{address[1]}")
+        client.queue.append(encode_record(hello_record()))
+        self._clients[sock] = client
+        selector.register(sock, selectors.EVENT_READ | selectors.EVENT_WRITE, client)
 
     def _remove(self, selector: selectors.BaseSelector, client: _Client) -> None:
         selector.unregister(client.sock)

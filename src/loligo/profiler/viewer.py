@@ -107,6 +107,8 @@ class StreamRelay:
                 problem = f" (last error: {exc})"
             except LoligoError:
                 pass  # nothing listens there (yet, or any more): try again
+            except Exception as exc:  # a bug here must not leave the page saying "connected"
+                problem = f" (the relay failed: {type(exc).__name__}: {exc}; reconnecting)"
             self.store.status = waiting + problem
             self._stop.wait(self.retry_seconds)
 
