@@ -362,7 +362,7 @@ BAD = [
     (
         lambda t: t.replace("num_samples = 3", "num_samples = 1000000000").split("tracks = [")[0] + "tracks = [ ]",
         "/clip/num_samples",
-        "no track holds any",
+        "bone samples is over the limit of",
     ),  # fmt: skip
 ]
 

@@ -9,6 +9,7 @@ from rich.console import Console
 from rich.text import Text
 
 from loligo import __version__
+from loligo.anim import limits
 from loligo.cli.apps import app
 from loligo.errors import LoligoError
 
@@ -22,8 +23,16 @@ def _version(value: bool) -> None:
 @app.callback()
 def _root(
     version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version."),
+    max_bone_samples: int = typer.Option(
+        limits.DEFAULT_MAX_BONE_SAMPLES,
+        "--max-bone-samples",
+        min=1,
+        help="Largest clip a command decodes, in samples x bones (about 80 bytes each; a guard against files that "
+        "claim more than they hold). Give it before the command.",
+    ),
 ) -> None:
     """loligo command line."""
+    limits.set_max_bone_samples(max_bone_samples)
 
 
 def _register() -> None:

@@ -34,10 +34,12 @@ from typing import NoReturn
 import numpy as np
 
 from loligo.anim.clip import Clip
+from loligo.anim.limits import check_clip_size
 from loligo.anim.scalar_tracks import TRACK_WIDTHS, ScalarTrack, ScalarTrackSet
 from loligo.anim.skeleton import Skeleton
 from loligo.errors import FormatError, LoligoError
 from loligo.io.atomic import atomic_write
+from loligo.io.json_limits import check_json_value
 from loligo.sjson import load
 
 SUPPORTED_VERSIONS = range(1, 6)
@@ -60,7 +62,6 @@ _BIND_FIELDS = {"bind_rotation": 4, "bind_translation": 3, "bind_scale": 3}
 _LIST_TRACK_KEYS = {"name", "type", "data"} | _LIST_TRACK_FLOATS | _LIST_TRACK_INTS | set(_BIND_FIELDS)
 _NUMBER_TYPES = (int, float)  # bool is a subclass of int: compared by exact type
 _HEX_RE = re.compile(r"[0-9A-Fa-f]{1,16}")
-_MAX_UNBACKED_BONE_SAMPLES = 2**20
 _KINDS = {"clip": ("clip", "read_acl_clip"), "track_list": ("track list", "read_acl_tracks")}
 
 
@@ -74,6 +75,7 @@ class _Document:
                 self.root = load(fp)
         except OSError as exc:
             raise FormatError(f"cannot read the file: {exc.strerror}", source=self.source) from None
+        check_json_value(self.root, self.source)
         self.hex_bits = 0  # 64 or 32 once the header says is_binary_exact
 
     def fail(self, pointer: str, msg: str) -> NoReturn:
@@ -261,12 +263,8 @@ def _clip(doc: _Document, unit: float) -> Clip:
             )
         if "scales" in track:
             sub_tracks["scales", i] = doc.rows(track["scales"], f"{ptr}/scales", 3, num_samples)
-    # Rows in the file vouch for num_samples; without any, a huge count would allocate without bound.
-    if not sub_tracks and num_samples * len(names) > _MAX_UNBACKED_BONE_SAMPLES:
-        doc.fail(
-            "/clip/num_samples",
-            f"{num_samples} samples but no track holds any: expected a sample count that the data has",
-        )
+    # Tracks hold rows for some bones at most; the others are filled in from the bind pose.
+    check_clip_size(num_samples, len(names), doc.source, "/clip/num_samples")
     b = len(names)
     rotations = np.zeros((num_samples, b, 4))
     rotations[..., 3] = 1.0
@@ -286,6 +284,7 @@ def _read_bones(doc: _Document, unit: float) -> tuple[list[str], list[int], tupl
     if not bones:
         doc.fail("/bones", "expected at least one bone")
     names: list[str] = []
+    index: dict[str, int] = {}
     parents: list[int] = []
     bind = (np.tile([0.0, 0.0, 0.0, 1.0], (len(bones), 1)), np.zeros((len(bones), 3)), np.ones((len(bones), 3)))
     all_names = [bone.get("name") if isinstance(bone, dict) else None for bone in bones]
@@ -293,17 +292,18 @@ def _read_bones(doc: _Document, unit: float) -> tuple[list[str], list[int], tupl
         ptr = f"/bones/{i}"
         bone = doc.object(bone, ptr, _BONE_KEYS)
         name = doc.string(doc.require(bone, "name", ptr), f"{ptr}/name")
-        if name in names:
+        if name in index:
             doc.fail(f"{ptr}/name", f"bone name {name!r} appears more than once")
         parent = doc.string(doc.require(bone, "parent", ptr), f"{ptr}/parent")
         if parent == "":
             parents.append(-1)
-        elif parent in names:
-            parents.append(names.index(parent))
+        elif parent in index:
+            parents.append(index[parent])
         elif parent in all_names:
             doc.fail(f"{ptr}/parent", f"parent {parent!r} comes after its child {name!r}: parents must be listed first")
         else:
             doc.fail(f"{ptr}/parent", f"no bone called {parent!r}")
+        index[name] = len(names)
         names.append(name)
         doc.positive(doc.require(bone, "vertex_distance", ptr), f"{ptr}/vertex_distance")
         for field_index, (key, width) in enumerate(_BIND_FIELDS.items()):

@@ -25,9 +25,11 @@ from pathlib import Path
 import numpy as np
 
 from loligo.anim.clip import SUB_TRACKS, Clip, TrackKind
+from loligo.anim.limits import check_clip_size, check_sample_rate
 from loligo.anim.skeleton import Skeleton
 from loligo.errors import FormatError
 from loligo.io.atomic import atomic_write
+from loligo.io.text_numbers import parse_count, parse_float
 from loligo.math.quat import quat_from_euler, quat_to_euler
 
 CHANNEL_NAMES = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
@@ -40,6 +42,8 @@ _RATE_SNAP = 1e-4
 # Below this (metres) a translation counts as constant and is written as OFFSET; far under the round trip error.
 _CONSTANT_TRANSLATION_TOL = 1e-9
 _SCALE_TOL = 1e-6
+# Frames beyond this are refused as text already; what a clip may hold is checked against the bone-sample limit.
+_MAX_FRAMES = 10**15
 
 
 @dataclass
@@ -92,21 +96,11 @@ class _Tokens:
 
     def number(self, what: str) -> float:
         where = self.where()
-        tok = self.next(what)
-        try:
-            value = float(tok)
-        except ValueError:
-            raise FormatError(f"expected {what}, found {tok!r}", source=self.source, where=where) from None
-        if not np.isfinite(value):
-            raise FormatError(f"expected {what}, found {tok!r} (not a finite number)", source=self.source, where=where)
-        return value
+        return parse_float(self.next(what), what, self.source, where)
 
-    def integer(self, what: str) -> int:
+    def integer(self, what: str, maximum: int) -> int:
         where = self.where()
-        tok = self.next(what)
-        if not tok.isdigit():
-            raise FormatError(f"expected {what}, found {tok!r}", source=self.source, where=where)
-        return int(tok)
+        return parse_count(self.next(what), what, maximum, self.source, where)
 
 
 def _parse_offset(tokens: _Tokens) -> np.ndarray:
@@ -117,7 +111,7 @@ def _parse_offset(tokens: _Tokens) -> np.ndarray:
 def _parse_channels(tokens: _Tokens) -> list[str]:
     tokens.keyword("CHANNELS")
     count_where = tokens.where()
-    count = tokens.integer("the number of channels (0 to 6)")
+    count = tokens.integer("the number of channels (0 to 6)", maximum=10**9)
     if count > 6:
         raise FormatError(f"a joint has at most 6 channels, not {count}", source=tokens.source, where=count_where)
     channels: list[str] = []
@@ -238,19 +232,15 @@ def _parse_motion_header(lines: list[str], first: int, source: str) -> tuple[int
         found.append((m.group(1), where))
         i += 1
     (frames_text, frames_where), (time_text, time_where) = found
-    if not frames_text.isdigit() or int(frames_text) < 1:
-        raise FormatError(
-            f"expected a number of frames of 1 or more, found {frames_text!r}", source=source, where=frames_where
-        )
-    try:
-        frame_time = float(time_text)
-    except ValueError:
-        frame_time = float("nan")
-    if not (np.isfinite(frame_time) and frame_time > 0.0):
-        raise FormatError(
-            f"expected a positive frame time in seconds, found {time_text!r}", source=source, where=time_where
-        )
-    return int(frames_text), frame_time, i
+    frames = parse_count(frames_text, "a number of frames of 1 or more", _MAX_FRAMES, source, frames_where)
+    if frames < 1:
+        raise FormatError(f"expected a number of frames of 1 or more, found {frames_text!r}", source, frames_where)
+    frame_time = parse_float(time_text, "a positive frame time in seconds", source, time_where)
+    if not frame_time > 0.0:
+        raise FormatError(f"expected a positive frame time in seconds, found {time_text!r}", source, time_where)
+    with np.errstate(over="ignore"):
+        check_sample_rate(1.0 / frame_time, source, time_where)
+    return frames, frame_time, i
 
 
 def _parse_frames(lines: list[str], first: int, frames: int, num_channels: int, source: str) -> np.ndarray:
@@ -335,6 +325,8 @@ def read_bvh(path: str | os.PathLike[str], unit: float, end_sites: bool = False)
     if tokens.pos != len(tokens.items) - 1:
         raise tokens.error("expected the frames after MOTION on the next line")
     frames, frame_time, first_frame = _parse_motion_header(lines, motion_line + 1, source)
+    # Frame lines must match Frames: when there are channels; without any, only this bounds the clip.
+    check_clip_size(frames, len(nodes), source, f"line {first_frame}")
     num_channels = sum(len(n.channels) for n in nodes)
     values = _parse_frames(lines, first_frame, frames, num_channels, source)
 

@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import base64
 import binascii
-import json
 import math
 import os
+import re
+import stat
 import struct
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,8 +23,10 @@ from urllib.parse import unquote
 import numpy as np
 
 from loligo.anim.clip import Clip
+from loligo.anim.limits import check_clip_size
 from loligo.anim.skeleton import Skeleton
 from loligo.errors import FormatError
+from loligo.io.json_limits import parse_json
 from loligo.math.quat import IDENTITY, matrix_to_quat, quat_normalize, quat_slerp
 
 GLB_MAGIC = b"glTF"
@@ -39,9 +42,8 @@ INTERPOLATIONS = ("LINEAR", "STEP", "CUBICSPLINE")
 # Required extensions that change how buffer data must be decoded.
 UNSUPPORTED_EXTENSIONS = ("EXT_meshopt_compression", "KHR_meshopt_compression")
 TRS_PATHS = ("translation", "rotation", "scale")
-
-# A guard against files whose key times would need an absurd number of samples (bones x samples).
-MAX_BONE_SAMPLES = 1 << 25
+# RFC 3986 scheme (also catches Windows drive letters such as "C:").
+_URI_SCHEME = re.compile(r"[A-Za-z][A-Za-z0-9+.-]*:")
 
 
 def read_gltf(path: str | os.PathLike[str], unit: float = 1.0, rate: float = 30.0) -> list[Clip]:
@@ -85,7 +87,9 @@ class _Document:
             json_bytes, glb_bin, json_offset = _split_glb(data, source)
         else:
             json_bytes, json_offset = data, 0
-        root = _parse_json(json_bytes, source, json_offset)
+        root = parse_json(json_bytes, source, f"JSON chunk at offset {json_offset}" if json_offset else "")
+        if not isinstance(root, dict):
+            raise FormatError("expected a JSON object at the top level", source=source, where="/")
         doc = cls(source, root, Path(path).parent, glb_bin)
         asset = doc.obj(root, "asset", "")
         version = doc.string(asset, "version", "/asset")
@@ -164,13 +168,17 @@ class _Document:
                 raise self.error(ptr, "a buffer without uri must be buffer 0 of a .glb file with a BIN chunk")
             data = self.glb_bin
         else:
-            data = self._read_uri(self.string(buf, "uri", ptr), f"{ptr}/uri")
+            data = self._read_uri(self.string(buf, "uri", ptr), f"{ptr}/uri", length)
         if len(data) < length:
             raise self.error(ptr, f"byteLength is {length} but the buffer holds only {len(data)} bytes")
         self._buffers[index] = np.frombuffer(data, dtype=np.uint8, count=length)
         return self._buffers[index]
 
-    def _read_uri(self, uri: str, ptr: str) -> bytes:
+    def _read_uri(self, uri: str, ptr: str, length: int) -> bytes:
+        """The bytes a buffer's ``uri`` names: a base64 data URI, or a file in the glTF file's folder (or below
+        it) of which at most ``length`` bytes are read. Anything else is refused, judged after percent-decoding
+        and after following symbolic links: other schemes, absolute paths, ``..`` out of the folder, devices,
+        FIFOs and other files that are not regular."""
         if uri.startswith("data:"):
             header, sep, payload = uri.partition(",")
             if not sep or not header.endswith(";base64"):
@@ -179,13 +187,35 @@ class _Document:
                 return base64.b64decode(payload, validate=True)
             except (binascii.Error, ValueError):
                 raise self.error(ptr, "the data URI is not valid base64") from None
-        if "://" in uri or uri.startswith("/"):
-            raise self.error(ptr, f"only data URIs and relative file paths are supported, not {uri!r}")
-        file = self.base_dir / unquote(uri)
+        shown = repr(uri) if len(uri) <= 80 else f"{uri[:77]!r}..."
         try:
-            return file.read_bytes()
-        except OSError:
-            raise self.error(ptr, f"cannot read the buffer file {uri!r} beside the glTF file") from None
+            relative = unquote(uri, errors="strict")
+        except UnicodeDecodeError:
+            raise self.error(ptr, f"the uri {shown} is not percent-encoded UTF-8") from None
+        if _URI_SCHEME.match(relative) or relative.startswith(("/", "\\")) or "\0" in relative:
+            raise self.error(
+                ptr, f"only data URIs and relative file paths (in the glTF file's folder) are supported, not {shown}"
+            )
+        folder = self.base_dir.resolve()
+        try:
+            file = (folder / relative).resolve()
+        except (OSError, RuntimeError):  # a symbolic link loop
+            file = None
+        if file is None or not file.is_relative_to(folder):
+            raise self.error(ptr, f"the buffer file {shown} is outside the glTF file's folder")
+        try:
+            fd = os.open(file, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        except OSError as exc:
+            raise self.error(ptr, f"cannot read the buffer file {shown}: {exc.strerror}") from None
+        try:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                raise self.error(ptr, f"the buffer file {shown} is not a regular file")
+            with os.fdopen(fd, "rb", closefd=False) as f:
+                return f.read(length)
+        except OSError as exc:
+            raise self.error(ptr, f"cannot read the buffer file {shown}: {exc.strerror}") from None
+        finally:
+            os.close(fd)
 
     def accessor(self, index: Any, ref: str, types: tuple[str, ...], components: tuple[int, ...]) -> np.ndarray:
         """Accessor ``index`` as float64 ``(count, width)``, checked against the allowed types and components."""
@@ -206,8 +236,8 @@ class _Document:
             offset = self.integer(acc, "byteOffset", ptr, default=0)
             raw = self._gather(acc["bufferView"], f"{ptr}/bufferView", ptr, offset, count, dtype, width, strided=True)
         else:
-            if count * width > MAX_BONE_SAMPLES:
-                raise self.error(f"{ptr}/count", f"count {count} is too large for an accessor without bufferView")
+            # Nothing in the file backs these zeros (sparse substitutions at most): bound them like a clip.
+            check_clip_size(count, width, self.source, f"{ptr}/count")
             raw = np.zeros((count, width), dtype=dtype)
         if "sparse" in acc:
             self._apply_sparse(raw, acc, ptr, dtype, width)
@@ -324,35 +354,6 @@ def _split_glb(data: bytes, source: str) -> tuple[bytes, bytes | None, int]:
     return data[json_start : json_start + json_size], glb_bin, json_start
 
 
-class _NonFiniteConstant(ValueError):
-    pass
-
-
-def _reject_constant(name: str) -> float:
-    raise _NonFiniteConstant(name)
-
-
-def _parse_json(data: bytes, source: str, offset: int) -> dict:
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise FormatError("the JSON is not valid UTF-8", source=source, where=f"offset {offset + exc.start}") from None
-    try:
-        root = json.loads(text, parse_constant=_reject_constant)
-    except json.JSONDecodeError as exc:
-        where = f"line {exc.lineno}, column {exc.colno}"
-        if offset:
-            where = f"JSON chunk at offset {offset}, {where}"
-        raise FormatError(f"invalid JSON: {exc.msg}", source=source, where=where) from None
-    except _NonFiniteConstant as exc:
-        raise FormatError(f"invalid JSON: {exc} is not a JSON number", source=source) from None
-    except RecursionError:
-        raise FormatError("invalid JSON: nested too deeply", source=source) from None
-    if not isinstance(root, dict):
-        raise FormatError("expected a JSON object at the top level", source=source, where="/")
-    return root
-
-
 @dataclass
 class _Nodes:
     """The node hierarchy and rest transforms of every node: ``(N,)`` parents (-1 for roots) and names,
@@ -390,8 +391,8 @@ def _read_nodes(doc: _Document) -> _Nodes:
                 raise doc.error(ptr, "a node has either a matrix or translation/rotation/scale, not both")
             r, t, s = _decompose(matrix, doc, f"{ptr}/matrix")
         if r is not None:
-            if np.linalg.norm(r) < 1e-6:
-                raise doc.error(f"{ptr}/rotation", "expected a unit quaternion, not zero")
+            if not _usable_quaternions(r[None]):
+                raise doc.error(f"{ptr}/rotation", "expected a unit quaternion, not zero or beyond the float range")
             rotations[i] = quat_normalize(r)
         if t is not None:
             translations[i] = t
@@ -415,6 +416,14 @@ def _check_acyclic(doc: _Document, parents: list[int]) -> None:
             raise doc.error(f"/nodes/{j}", "the children links form a cycle")
         for k in walk:
             state[k] = 2
+
+
+def _usable_quaternions(q: np.ndarray) -> bool:
+    """Whether every row of ``q (N, 4)`` can be normalised: not (nearly) zero, and a norm that does not overflow
+    (``[1e308, 1e308, 0, 0]`` would normalise to zeros)."""
+    with np.errstate(over="ignore"):
+        norms = np.linalg.norm(q, axis=-1)
+    return bool(np.all((norms >= 1e-6) & np.isfinite(norms)))
 
 
 def _decompose(values: np.ndarray, doc: _Document, ptr: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -450,9 +459,7 @@ def _read_animation(doc: _Document, nodes: _Nodes, index: int, unit: float, rate
     bone_of = {node: b for b, node in enumerate(bones)}
     start = min(float(c.times[0]) for c in channels)
     end = max(float(c.times[-1]) for c in channels)
-    periods = (end - start) * rate
-    if not periods * len(bones) <= MAX_BONE_SAMPLES:
-        raise doc.error(ptr, f"{end - start} s at {rate} Hz for {len(bones)} bones needs too many samples")
+    check_clip_size((end - start) * rate + 1, len(bones), doc.source, ptr)
     times, sample_rate = _sample_times(start, end, rate)
     idx = np.array(bones)
     s = len(times)
@@ -526,8 +533,11 @@ def _read_sampler(doc: _Document, sampler: dict, ptr: str, node: int, path: str)
         )
     if path == "rotation":
         keys = values[1::3] if interpolation == "CUBICSPLINE" else values
-        if np.any(np.linalg.norm(keys, axis=-1) < 1e-6):
-            raise doc.error(f"{ptr}/output", "a rotation key is a zero quaternion: expected unit quaternions")
+        if not _usable_quaternions(keys):
+            raise doc.error(
+                f"{ptr}/output",
+                "a rotation key is a zero quaternion or beyond the float range: expected unit quaternions",
+            )
     return _Channel(node, path, interpolation, times, values)
 
 
@@ -559,13 +569,20 @@ def _skeleton_nodes(doc: _Document, nodes: _Nodes, targets: list[int]) -> list[i
 
 
 def _unique_names(names: list[str]) -> list[str]:
-    """Names made unique by numbering repeats (glTF does not require unique node names)."""
+    """Names made unique by numbering repeats (glTF does not require unique node names): the second ``a``
+    becomes ``a_1``, the third ``a_2``, skipping names already taken."""
     seen: set[str] = set()
+    next_number: dict[str, int] = {}  # per repeated name, where its numbering goes on (keeps this linear)
     out = []
     for name in names:
-        candidate, k = name, 1
-        while candidate in seen:
-            candidate, k = f"{name}_{k}", k + 1
+        candidate = name
+        if candidate in seen:
+            k = next_number.get(name, 1)
+            candidate = f"{name}_{k}"
+            while candidate in seen:
+                k += 1
+                candidate = f"{name}_{k}"
+            next_number[name] = k + 1
         seen.add(candidate)
         out.append(candidate)
     return out

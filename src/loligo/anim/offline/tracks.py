@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from loligo.anim.clip import SUB_TRACKS, Clip, TrackKind
 from loligo.anim.offline.quantize import grid_indices, smallest_three_encode, step_code
@@ -15,6 +16,7 @@ from loligo.math.quat import make_continuous, quat_normalize
 # A sub-track counts as constant when no sample moves a shell vertex more than this share of the error bound.
 CONSTANT_SHARE = 0.05  # measured best of 0.01-0.2 on the shared clips
 MAX_CONSTANT_BITS = 30
+EXACT_LEVER_LEVELS = 64
 
 
 @dataclass
@@ -68,24 +70,59 @@ def levers(parents: np.ndarray, positions: np.ndarray, shell: np.ndarray, compen
 
     ``positions (S, B, 3)`` are the raw object-space bone positions; a ``compensated`` bone is fitted closed loop,
     so a rotation error above it moves it (and its subtree) only by its own offset.
+
+    Exact over the descendants up to EXACT_LEVER_LEVELS below a bone (every real skeleton); deeper ones are
+    bounded through the bone on that level (distance to it plus its own lever, by the triangle inequality), so
+    the cost stays linear in the number of bones however deep the hierarchy.
     """
     n = parents.shape[0]
-    rot_lever = shell.copy()
-    scale_lever = shell.copy()
-    for b in range(n):
-        # Walk the subtree of b; `stop` is the first compensated bone on the path (closed loop absorbs the rest).
-        stack = [(c, -1) for c in range(b + 1, n) if parents[c] == b]
-        while stack:
-            d, stop = stack.pop()
-            dist = np.max(np.linalg.norm(positions[:, d] - positions[:, b], axis=-1))
-            scale_lever[b] = max(scale_lever[b], dist + shell[d])
-            if stop < 0 and compensated[d]:
-                stop = d
-                rot_lever[b] = max(rot_lever[b], dist)
-            elif stop < 0:
-                rot_lever[b] = max(rot_lever[b], dist + shell[d])
-            stack.extend((c, stop) for c in range(d + 1, n) if parents[c] == d)
+    first_child = np.full(n, -1, dtype=np.int64)
+    next_sibling = np.full(n, -1, dtype=np.int64)
+    for c in range(n - 1, -1, -1):  # siblings linked in index order
+        p = parents[c]
+        if p >= 0:
+            next_sibling[c] = first_child[p]
+            first_child[p] = c
+    rot_lever = np.array(shell, dtype=np.float64)
+    scale_lever = rot_lever.copy()
+    _levers(first_child, next_sibling, np.ascontiguousarray(positions, dtype=np.float64), rot_lever.copy(),
+            np.asarray(compensated, dtype=np.bool_), EXACT_LEVER_LEVELS, rot_lever, scale_lever)  # fmt: skip
     return rot_lever, scale_lever
+
+
+@njit(nogil=True, cache=True)
+def _levers(first_child, next_sibling, positions, shell, compensated, levels, rot_lever, scale_lever):
+    n = shell.shape[0]
+    stack = np.empty((n, 3), dtype=np.int64)  # (bone, level below b, 1 when beyond a compensated bone)
+    for b in range(n - 1, -1, -1):  # children come after their parents: their levers are known first
+        top = 0
+        c = first_child[b]
+        while c >= 0:
+            stack[top] = (c, 1, 0)
+            top += 1
+            c = next_sibling[c]
+        while top > 0:
+            top -= 1
+            d, level, closed = stack[top, 0], stack[top, 1], stack[top, 2]
+            dist = 0.0
+            for s in range(positions.shape[0]):
+                dx = positions[s, d, 0] - positions[s, b, 0]
+                dy = positions[s, d, 1] - positions[s, b, 1]
+                dz = positions[s, d, 2] - positions[s, b, 2]
+                dist = max(dist, np.sqrt(dx * dx + dy * dy + dz * dz))
+            if level > levels:
+                scale_lever[b] = max(scale_lever[b], dist + scale_lever[d])
+                if not closed:
+                    rot_lever[b] = max(rot_lever[b], dist if compensated[d] else dist + rot_lever[d])
+                continue
+            scale_lever[b] = max(scale_lever[b], dist + shell[d])
+            if not closed:
+                rot_lever[b] = max(rot_lever[b], dist if compensated[d] else dist + shell[d])
+            c = first_child[d]
+            while c >= 0:
+                stack[top] = (c, level + 1, 1 if closed or compensated[d] else 0)
+                top += 1
+                c = next_sibling[c]
 
 
 def encode_constants(
