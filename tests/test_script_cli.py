@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -69,3 +70,16 @@ def test_bad_input_is_one_line_and_exit_2(env: dict[str, str], tmp_path: Path, a
     done = loligo(env, "run", *[str(paths.get(a, a)) for a in args], "--headless")
     assert done.returncode == 2
     assert len(done.stderr.strip().splitlines()) == 1 and message in done.stderr
+
+
+def test_ctrl_c_ends_an_endless_run_after_the_current_frame(env: dict[str, str], tmp_path: Path) -> None:
+    game = tmp_path / "game.lua"
+    game.write_text("function update(dt)\n  if World.frame() == 3 then print('running') end\nend\n")
+    command = [sys.executable, "-m", "loligo", "run", str(game), "--frames", "0", "--headless", "--json"]
+    with subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                          env={**env, "PYTHONUNBUFFERED": "1"}) as proc:  # fmt: skip
+        assert proc.stdout.readline().strip() == "running"
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    assert json.loads(out.splitlines()[-1])["frames"] >= 4

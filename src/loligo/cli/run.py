@@ -93,7 +93,7 @@ def run(
                 seed=seed, settings=values, dt=dt, report=_report, render=(render, (640, 360)) if render else None,
             ) as loop:  # fmt: skip
                 task = progress.add_task(f"{game.name}", total=frames or None)
-                loop.run(frames, stop=lambda: progress.advance(task) or stop.is_set())
+                loop.run(frames, stop=stop.is_set, on_frame=lambda: progress.advance(task))
                 summary = loop.times.summary() | {"units": loop.engine.units.alive, "error_frames": loop.errors}
     except StrictStop as exc:
         message = str(exc)

@@ -117,5 +117,5 @@ def checked_calls(engine: ScriptEngine) -> dict[str, Callable]:
             namespace[f"_field{f.field}"] = getattr(engine, f.field)
         if not f.native:
             sources.append(_source(f))
-    exec(compile("\n\n".join(sources), "<loligo.script calls>", "exec"), namespace)  # noqa: S102
+    exec(compile("\n\n".join(sources), "<loligo.script calls>", "exec"), namespace)
     return {f.qualified: namespace[f"{f.module}_{f.name}"] for f in decl.functions() if not f.native}

@@ -129,13 +129,17 @@ class GameLoop:
             more = f"\n({len(errors) - 1} more errors in this frame)" if len(errors) > 1 else ""
             self.report(frame, errors[0] + more)
 
-    def run(self, frames: int, stop: Callable[[], bool] | None = None) -> None:
-        """``frames`` frames (0: until ``stop()`` is true), then ``shutdown()``."""
+    def run(
+        self, frames: int, stop: Callable[[], bool] | None = None, on_frame: Callable[[], None] | None = None
+    ) -> None:
+        """``frames`` frames (0: until ``stop()`` is true), calling ``on_frame()`` after each; then ``shutdown()``."""
         try:
             n = 0
             while (frames == 0 or n < frames) and not (stop and stop()):
                 self.step()
                 n += 1
+                if on_frame:
+                    on_frame()
         finally:
             message = self.game.call("shutdown")
             if message:
