@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo test lint clean
+.PHONY: demo test lint clean vendor-three
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -32,3 +32,15 @@ test: lint
 
 clean:
 	rm -rf $(VENV) build src/*.egg-info .pytest_cache .ruff_cache
+
+# The clip viewer's three.js, vendored at a pinned version from npm (never fetched at run time). OrbitControls
+# imports 'three' by its bare name: it is pointed at the file beside it, so the page needs no import map.
+THREE_VERSION := 0.187.0
+THREE_DIR := src/loligo/clipview/static/vendor
+vendor-three:
+	rm -rf build/three && mkdir -p build/three
+	cd build/three && npm install --no-save --no-package-lock --silent three@$(THREE_VERSION)
+	cp build/three/node_modules/three/build/three.module.js build/three/node_modules/three/build/three.core.js $(THREE_DIR)/
+	cp build/three/node_modules/three/LICENSE $(THREE_DIR)/LICENSE-three.txt
+	sed "s#from 'three';#from './three.module.js';#" build/three/node_modules/three/examples/jsm/controls/OrbitControls.js > $(THREE_DIR)/OrbitControls.js
+	echo "three $(THREE_VERSION) from npm: build/three.module.js, build/three.core.js, examples/jsm/controls/OrbitControls.js (import path changed to ./three.module.js), LICENSE" > $(THREE_DIR)/VERSION.txt

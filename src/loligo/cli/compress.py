@@ -7,6 +7,7 @@ import os
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import typer
@@ -18,6 +19,9 @@ from loligo.anim.clip import SUB_TRACKS
 from loligo.cli.apps import app, bench_app
 from loligo.cli.output import wide_console
 from loligo.errors import LoligoError
+
+if TYPE_CHECKING:
+    from loligo.anim.runtime import CompressedClip
 
 UNIT_HELP = (
     "File unit of the input: a name (m, cm, mm, in, ft) or metres per file unit (0.056444). Default: the format's own."
@@ -193,9 +197,14 @@ def decompress_cmd(
 def clip_stats(path: Path) -> dict:
     """Where the bytes of a .lanim file go: parts, key bits by track type, bits per key, keys per track."""
     from loligo.anim.runtime import CompressedClip
+
+    return compressed_clip_stats(CompressedClip.load(path), str(path))
+
+
+def compressed_clip_stats(cc: CompressedClip, file: str) -> dict:
+    """:func:`clip_stats` of a compressed clip in memory (``file`` names it in the result)."""
     from loligo.anim.runtime.layout import ENCODINGS
 
-    cc = CompressedClip.load(path)
     lay = cc.layout
     state = cc.decode_keys()
     sizes = cc.sizes()
@@ -211,7 +220,7 @@ def clip_stats(path: Path) -> dict:
         }  # fmt: skip
     keys_per_track = lay.n_keys.astype(float)
     return {
-        "file": str(path), "profile": cc.profile, "bones": len(cc.bone_names), "samples": cc.num_samples,
+        "file": file, "profile": cc.profile, "bones": len(cc.bone_names), "samples": cc.num_samples,
         "sample_rate": cc.sample_rate, "threshold_cm": cc.threshold * 100, "shell_cm": cc.shell * 100,
         "bytes": sizes, "header_bits": lay.part_bits, "track_kinds": {
             name: {k: int(np.count_nonzero(lay.kinds[:, s] == v)) for k, v in (("default", 0), ("constant", 1),

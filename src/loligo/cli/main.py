@@ -50,6 +50,7 @@ def _register() -> None:
         library,
         profile,
         run,
+        view,
     )
 
 
