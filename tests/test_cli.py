@@ -7,7 +7,7 @@ import sys
 
 import loligo
 
-COMMANDS = ["inspect", "convert", "diff", "compress", "decompress", "stats", "bench", "profile"]
+COMMANDS = ["inspect", "convert", "diff", "compress", "decompress", "stats", "bench", "profile", "view"]
 
 
 def _run(*args: str) -> subprocess.CompletedProcess[str]:

@@ -157,6 +157,7 @@ window.clipView = {
   get meta() { return state.meta; },
   frame: () => state.frame,
   setFrame(f) { state.playing = false; state.frame = f; render(); },
+  redraw: () => render(),
   pose: name => Array.from(scene.skeletons[name].pose),
   screenPoint: (name, bone) => scene.screenPoint(name, bone),
   heatmap: () => errors.summary(),
