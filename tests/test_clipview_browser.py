@@ -11,7 +11,6 @@ import re
 import shutil
 import subprocess
 import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -98,17 +97,9 @@ def viewer() -> Iterator:
         proc.wait(10)
 
 
-def _wait(page: Page, expression: str, timeout: float = 60.0) -> None:
-    """Poll ``expression`` with evaluate (the page's CSP forbids the eval that wait_for_function uses)."""
-    deadline = time.monotonic() + timeout
-    while not page.evaluate(expression):
-        assert time.monotonic() < deadline, f"timed out waiting for {expression}"
-        page.wait_for_timeout(50)
-
-
 def _open(page: Page, url: str) -> dict:
     page.goto(url)
-    _wait(page, READY)
+    page.wait_for_function(READY, timeout=60_000)
     assert page.evaluate("clipView.error") is None
     return page.evaluate("clipView.meta")
 
@@ -144,7 +135,7 @@ def test_a_bvh_compressed_at_1cm_plays_both_skeletons_with_the_heat_map(page: Pa
     assert meta["bone_names"][worst] in page.locator("#legend").text_content()
 
     # It plays; pausing holds the frame; scrubbing the slider moves the pose.
-    _wait(page, "clipView.frame() > 10")
+    page.wait_for_function("clipView.frame() > 10", timeout=60_000)
     page.click("#play")
     held = page.evaluate("clipView.frame()")
     page.wait_for_timeout(200)
@@ -166,7 +157,7 @@ def test_a_bvh_compressed_at_1cm_plays_both_skeletons_with_the_heat_map(page: Pa
     heat = page.locator("#heatmap-overlay").bounding_box()
     sample, bone = 1000, 7
     page.mouse.move(heat["x"] + (sample + 0.5) / 2752 * heat["width"], heat["y"] + (bone + 0.5) / 31 * heat["height"])
-    _wait(page, f"clipView.frame() === {sample}")
+    page.wait_for_function(f"clipView.frame() === {sample}", timeout=60_000)
     assert page.locator("#tooltip").text_content().startswith(f"{meta['bone_names'][bone]}\nsample {sample}")
 
     # Side by side: the compressed skeleton stands apart from the raw one.
@@ -236,5 +227,5 @@ def test_an_acl_clip_and_a_folder_to_pick_from(page: Page, viewer, tmp_path: Pat
     assert _drawn_at_joint(page, "reference", 0) > 5
     assert page.locator("#clip-picker option").all_text_contents() == [acl.name, "walk.bvh"]
     page.select_option("#clip-picker", label="walk.bvh")
-    _wait(page, "clipView.ready && clipView.meta.file === 'walk.bvh'")
+    page.wait_for_function("clipView.ready && clipView.meta.file === 'walk.bvh'", timeout=60_000)
     assert page.evaluate("clipView.heatmap().columns") == load_clip(tmp_path / "walk.bvh").num_samples

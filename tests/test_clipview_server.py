@@ -23,9 +23,10 @@ from loligo.anim.error import measure_error
 from loligo.anim.skeleton import Skeleton
 from loligo.cli.main import app
 from loligo.clipview.data import ClipView, positions
-from loligo.clipview.server import ClipLibrary, ClipViewServer
+from loligo.clipview.server import ClipLibrary, serve
 from loligo.io import load_clip
 from loligo.io.gltf_skin import read_gltf_skin
+from loligo.localhttp import LocalServer
 from loligo.math.quat import quat_normalize
 
 BVH = DATA / "bvh" / "pybvh_bvh_test2.bvh"
@@ -53,17 +54,13 @@ def lanim(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.fixture(scope="module")
-def server(lanim: Path) -> Iterator[ClipViewServer]:
-    with ClipViewServer(ClipLibrary([BVH], compare=lanim)) as running:
+def server(lanim: Path) -> Iterator[LocalServer]:
+    with serve(ClipLibrary([BVH], compare=lanim)) as running:
         yield running
 
 
-def _port(server: ClipViewServer) -> int:
-    return int(server.url.rsplit(":", 1)[1].strip("/"))
-
-
-def test_the_page_and_its_modules_are_served_from_the_package(server: ClipViewServer) -> None:
-    port = _port(server)
+def test_the_page_and_its_modules_are_served_from_the_package(server: LocalServer) -> None:
+    port = server.port
     status, body = _request(port, "/", f"127.0.0.1:{port}")
     assert status == 200 and b'<canvas id="scene">' in body
     for name in ("clipview.js", "scene.js", "errors.js", "sizes.js", "clipview.css", "vendor/three.module.js"):
@@ -75,19 +72,19 @@ def test_the_page_and_its_modules_are_served_from_the_package(server: ClipViewSe
     assert "from './three.module.js'" in (vendor / "OrbitControls.js").read_text()
 
 
-def test_the_error_buffer_is_measure_errors_errors_as_float32(server: ClipViewServer, lanim: Path) -> None:
-    port = _port(server)
-    meta = json.loads(_request(port, "/api/clips/0/meta", f"localhost:{port}")[1])
+def test_the_error_buffer_is_measure_errors_errors_as_float32(server: LocalServer, lanim: Path) -> None:
+    port = server.port
+    meta = json.loads(_request(port, "/api/meta?clip=0", f"localhost:{port}")[1])
     clip = load_clip(BVH)
     compressed = loligo.CompressedClip.load(lanim)
     report = measure_error(clip, compressed.decompress(), shell=compressed.shell)
     assert meta["samples"] == clip.num_samples and meta["bone_names"] == clip.skeleton.names
     assert meta["buffers"]["errors"] == {"dtype": "float32", "shape": [clip.num_samples, clip.num_bones]}
-    errors = np.frombuffer(_request(port, "/api/clips/0/errors.bin", f"localhost:{port}")[1], dtype="<f4")
+    errors = np.frombuffer(_request(port, "/api/buffer?clip=0&name=errors", f"localhost:{port}")[1], dtype="<f4")
     np.testing.assert_allclose(errors.reshape(report.errors.shape), report.errors, rtol=1e-6, atol=1e-9)
     assert meta["error"]["max_m"] == pytest.approx(report.max, abs=1e-9)
     assert meta["error"]["bound_m"] == pytest.approx(0.001)
-    reference = np.frombuffer(_request(port, "/api/clips/0/reference.bin", f"[::1]:{port}")[1], dtype="<f4")
+    reference = np.frombuffer(_request(port, "/api/buffer?clip=0&name=reference", f"[::1]:{port}")[1], dtype="<f4")
     np.testing.assert_array_equal(reference, positions(clip).ravel())
     # The size panel counts what `loligo stats` counts.
     result = CliRunner().invoke(app, ["stats", str(lanim), "--json"])
@@ -106,34 +103,38 @@ def test_the_error_buffer_is_measure_errors_errors_as_float32(server: ClipViewSe
         "/vendor/../../../../etc/passwd",
         "/etc/passwd",
         "//etc/passwd",
-        "/api/clips/0/../../../etc/passwd",
-        "/api/clips/0/%2e%2e%2freference.bin",
-        "/api/clips/7/meta",
-        "/api/clips/0/nothing.bin",
-        "/index.html/../clipview.js",
         "/static/index.html",
+        "/index.html/../clipview.js",
+        "/api/buffer/../../../etc/passwd",
+        "/api/buffer?clip=0&name=../../pyproject.toml",
+        "/api/buffer?clip=0&name=%2e%2e%2fpyproject.toml",
+        "/api/buffer?clip=0&name=/etc/passwd",
+        "/api/meta?clip=7",
+        "http://127.0.0.1/",
+        "file:///etc/passwd",
     ],
 )
-def test_no_url_path_reaches_the_file_system(server: ClipViewServer, target: str) -> None:
-    port = _port(server)
+def test_no_url_path_reaches_the_file_system(server: LocalServer, target: str) -> None:
+    port = server.port
     status, body = _request(port, target, f"127.0.0.1:{port}")
     assert status == 404 and b"root:" not in body and b"[project]" not in body
 
 
-def test_an_absolute_url_as_request_target_is_refused(server: ClipViewServer) -> None:
-    port = _port(server)
-    assert _request(port, f"http://127.0.0.1:{port}/", f"127.0.0.1:{port}")[0] == 400
-    assert _request(port, "file:///etc/passwd", f"127.0.0.1:{port}")[0] == 400
+def test_a_clip_is_chosen_by_its_number_only(server: LocalServer) -> None:
+    for query in ("clip=x", "clip=-1", "clip=0x0", "clip=%2e%2e", "name=reference"):
+        assert _request(server.port, f"/api/meta?{query}", f"127.0.0.1:{server.port}")[0] == 400, query
 
 
-@pytest.mark.parametrize("host", ["evil.example", "evil.example:{port}", "127.0.0.1:1", "127.0.0.2:{port}", "", None])
-def test_a_host_header_other_than_the_served_address_is_refused(server: ClipViewServer, host: str | None) -> None:
-    port = _port(server)
-    status, body = _request(port, "/api/clips/0/meta", None if host is None else host.format(port=port))
+@pytest.mark.parametrize(
+    "host", ["evil.example", "evil.example:{port}", "127.0.0.2:{port}", "localhost.evil:{port}", "", None]
+)
+def test_a_host_header_other_than_the_served_address_is_refused(server: LocalServer, host: str | None) -> None:
+    port = server.port
+    status, body = _request(port, "/api/meta?clip=0", None if host is None else host.format(port=port))
     assert status == 403 and b"Host" in body
 
 
-def test_the_server_binds_the_loopback_address_by_default(server: ClipViewServer) -> None:
+def test_the_server_binds_the_loopback_address_by_default(server: LocalServer) -> None:
     assert server.url.startswith("http://127.0.0.1:")
 
 
@@ -143,13 +144,13 @@ def test_a_folder_lists_its_clips_and_a_bad_one_answers_with_its_error(tmp_path:
     (tmp_path / "notes.txt").write_text("not a clip")
     from loligo.clipview.data import folder_clips
 
-    with ClipViewServer(ClipLibrary(folder_clips(tmp_path))) as running:
-        port = _port(running)
+    with serve(ClipLibrary(folder_clips(tmp_path))) as running:
+        port = running.port
         listing = json.loads(_request(port, "/api/clips", f"127.0.0.1:{port}")[1])
         assert [c["file"] for c in listing] == ["a.bvh", "b.bvh"]
-        meta = json.loads(_request(port, "/api/clips/0/meta", f"127.0.0.1:{port}")[1])
+        meta = json.loads(_request(port, "/api/meta?clip=0", f"127.0.0.1:{port}")[1])
         assert meta["candidate"] is None and list(meta["buffers"]) == ["reference"]
-        status, body = _request(port, "/api/clips/1/meta", f"127.0.0.1:{port}")
+        status, body = _request(port, "/api/meta?clip=1", f"127.0.0.1:{port}")
         assert status == 422 and b"b.bvh" in body
 
 

@@ -40,7 +40,7 @@ def view(
     """Serve a page that plays the clip with three.js (raw and compressed skeletons overlaid or side by side),
     the error of every bone at every sample as a heat map, and where the compressed bytes go. Ctrl-C stops it."""
     from loligo.clipview.data import folder_clips, is_clip_file
-    from loligo.clipview.server import ClipLibrary, ClipViewServer
+    from loligo.clipview.server import ClipLibrary, serve
     from loligo.io.units import parse_length
 
     if compare is not None and error is not None:
@@ -60,7 +60,7 @@ def view(
     library = ClipLibrary(paths, compare, parse_length(error) if error is not None else None, unit)
     if len(paths) == 1:
         _prepare(library)
-    with ClipViewServer(library, host, port) as server:
+    with serve(library, host, port) as server:
         # Flushed at once: scripts and tests read the URL from a pipe.
         print(f"clip viewer on {server.url} (Ctrl-C to stop)", flush=True)
         if not no_browser:

@@ -32,10 +32,10 @@ async function loadClip(index) {
   state.ready = false;
   setStatus('loading…');
   const started = performance.now();
-  const meta = await (await fetchOk(`api/clips/${index}/meta`)).json();
+  const meta = await (await fetchOk(`api/meta?clip=${index}`)).json();
   const buffers = {};
   await Promise.all(Object.entries(meta.buffers).map(async ([name, d]) => {
-    buffers[name] = new ARRAYS[d.dtype](await (await fetchOk(`api/clips/${index}/${name}.bin`)).arrayBuffer());
+    buffers[name] = new ARRAYS[d.dtype](await (await fetchOk(`api/buffer?clip=${index}&name=${name}`)).arrayBuffer());
   }));
   const bones = meta.parents.length;
   const tracks = { reference: new PoseTrack(buffers.reference, bones) };
