@@ -9,15 +9,13 @@ from __future__ import annotations
 import os
 import re
 import shutil
-import subprocess
-import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
 from conftest import DATA, ROOT
-from playwright.sync_api import BrowserContext, Page, sync_playwright
-from test_profiler_browser import CHROMIUM_FLAGS
+from playwright.sync_api import BrowserContext, Page
+from test_profiler_browser import chromium_context, loligo_page  # noqa: F401 (a fixture)
 
 import loligo
 from loligo.anim.error import measure_error
@@ -45,19 +43,8 @@ COUNT_DRAWN = """([x, y, r, clear]) => {
 
 @pytest.fixture(scope="module")
 def context(tmp_path_factory: pytest.TempPathFactory) -> Iterator[BrowserContext]:
-    chromium = shutil.which("chromium")
-    if chromium is None:
-        pytest.fail("Debian's chromium is not installed: `make test` installs it (apt-get install -y chromium)")
-    with sync_playwright() as pw:
-        context = pw.chromium.launch_persistent_context(
-            str(tmp_path_factory.mktemp("chromium-profile")),
-            executable_path=chromium,
-            headless=True,
-            args=CHROMIUM_FLAGS,
-            viewport={"width": 1400, "height": 980},
-        )
+    with chromium_context(tmp_path_factory.mktemp("chromium-profile"), 1400, 980) as context:
         yield context
-        context.close()
 
 
 @pytest.fixture()
@@ -75,26 +62,8 @@ def page(context: BrowserContext) -> Iterator[Page]:
 
 
 @pytest.fixture()
-def viewer() -> Iterator:
-    processes = []
-
-    def start(*args: str) -> str:
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "loligo", "view", *args, "--no-browser"],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        processes.append(proc)
-        line = proc.stdout.readline()
-        found = re.search(r"http://127\.0\.0\.1:\d+/", line)
-        assert found, f"no URL in {line!r}; stderr: {proc.stderr.read() if proc.poll() is not None else ''}"
-        return found.group(0)
-
-    yield start
-    for proc in processes:
-        proc.terminate()
-        proc.wait(10)
+def viewer(loligo_page: Callable[..., str]) -> Callable[..., str]:  # noqa: F811 (the fixture imported above)
+    return lambda *args: loligo_page("view", *args, "--no-browser")
 
 
 def _open(page: Page, url: str) -> dict:

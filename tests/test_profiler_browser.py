@@ -6,18 +6,19 @@ Set LOLIGO_UPDATE_DOCS=1 to also save the screenshot as docs/images/profiler.png
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import shutil
 import signal
 import subprocess
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
 from conftest import ROOT
-from playwright.sync_api import Page, sync_playwright
+from playwright.sync_api import BrowserContext, Page, sync_playwright
 
 from loligo.data import compiled_clips
 
@@ -35,34 +36,42 @@ CHROMIUM_FLAGS = [
 KERNEL_DRAWN = "profilerView.drawnBars().some(b => b.name === 'animation_player_kernel')"
 
 
-@pytest.fixture(scope="module")
-def page(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Page]:
+@contextlib.contextmanager
+def chromium_context(profile: Path, width: int, height: int) -> Iterator[BrowserContext]:
+    """Debian's headless chromium with a fresh profile folder and a viewport of ``width`` x ``height``."""
     chromium = shutil.which("chromium")
     if chromium is None:
         pytest.fail("Debian's chromium is not installed: `make test` installs it (apt-get install -y chromium)")
     with sync_playwright() as pw:
         context = pw.chromium.launch_persistent_context(
-            str(tmp_path_factory.mktemp("chromium-profile")),
+            str(profile),
             executable_path=chromium,
             headless=True,
             args=CHROMIUM_FLAGS,
-            viewport={"width": 1400, "height": 640},
+            viewport={"width": width, "height": height},
         )
+        yield context
+        context.close()
+
+
+@pytest.fixture(scope="module")
+def page(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Page]:
+    with chromium_context(tmp_path_factory.mktemp("chromium-profile"), 1400, 640) as context:
         page = context.new_page()
         errors: list[str] = []
         page.on("pageerror", lambda exc: errors.append(str(exc)))
         yield page
-        context.close()
     assert errors == [], errors
 
 
 @pytest.fixture()
-def viewer() -> Iterator:
+def loligo_page() -> Iterator[Callable[..., str]]:
+    """Start `loligo ARGS...` commands that serve a page; each call returns the URL that its first line prints."""
     processes = []
 
     def start(*args: str) -> str:
         proc = subprocess.Popen(
-            [sys.executable, "-m", "loligo", "profile", "view", *args],
+            [sys.executable, "-m", "loligo", *args],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
@@ -77,6 +86,11 @@ def viewer() -> Iterator:
     for proc in processes:
         proc.terminate()
         proc.wait(10)
+
+
+@pytest.fixture()
+def viewer(loligo_page: Callable[..., str]) -> Callable[..., str]:
+    return lambda *args: loligo_page("profile", "view", *args)
 
 
 @pytest.fixture()

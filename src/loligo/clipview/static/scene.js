@@ -180,7 +180,7 @@ export class SceneView {
     this.scene.add(this.grid);
     const center = box.getCenter(new THREE.Vector3());
     this.controls.target.copy(center);
-    this.camera.position.set(center.x + height * 0.8, center.y + height * 0.5, center.z + height * 2.6);
+    this.camera.position.set(center.x + height * 0.6, center.y + height * 0.4, center.z + height * 2.0);
     this.camera.near = height / 100;
     this.camera.far = size * 20 + height * 100;
     this.camera.updateProjectionMatrix();
