@@ -23,10 +23,11 @@ from loligo.io import load_clip
 
 READY = "window.clipView && (clipView.ready || clipView.error)"
 CLEAR_COLOUR = (0x16, 0x18, 0x1D)
-# Pixels around a point of the 3D view that differ from the clear colour (the WebGL canvas is copied right after a
-# render, in the same task, while its drawing buffer is still there).
-COUNT_DRAWN = """([x, y, r, clear]) => {
+# Pixels around a joint of the 3D view that differ from the clear colour: drawn, located and read in one task (the
+# WebGL canvas is copied right after the render, while its drawing buffer is still there, and before playback moves).
+COUNT_DRAWN = """([name, bone, r, clear]) => {
   clipView.redraw();
+  const { x, y } = clipView.screenPoint(name, bone);
   const scene = document.getElementById('scene'), dpr = window.devicePixelRatio;
   const copy = Object.assign(document.createElement('canvas'), { width: scene.width, height: scene.height });
   const ctx = copy.getContext('2d');
@@ -75,8 +76,7 @@ def _open(page: Page, url: str) -> dict:
 
 def _drawn_at_joint(page: Page, skeleton: str, bone: int, radius: int = 3) -> int:
     """How many pixels in the square of ``radius`` around the joint are not the clear colour."""
-    point = page.evaluate(f"clipView.screenPoint('{skeleton}', {bone})")
-    return page.evaluate(COUNT_DRAWN, [point["x"], point["y"], radius, CLEAR_COLOUR])
+    return page.evaluate(COUNT_DRAWN, [skeleton, bone, radius, CLEAR_COLOUR])
 
 
 def _check_heat_map(page: Page, meta: dict, reference, candidate, shell: float) -> None:
@@ -175,7 +175,7 @@ def test_a_gltf_with_a_skin_draws_its_mesh(page: Page, viewer) -> None:
     clip = load_clip(path)
     _check_heat_map(page, meta, clip, loligo.compress(clip, error=0.01).decompress(), shell=0.03)
     # The mesh covers more of the view than the skeleton alone: turning it off clears pixels around the hips.
-    page.check("#capsules")
+    page.evaluate("clipView.setFrame(10)")
     with_mesh = _drawn_at_joint(page, "reference", 0, radius=40)
     page.uncheck("#mesh")
     without_mesh = _drawn_at_joint(page, "reference", 0, radius=40)

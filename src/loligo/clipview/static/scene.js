@@ -99,7 +99,7 @@ class SkinView {
     const geometry = new THREE.BufferGeometry();
     geometry.setAttribute('position', new THREE.BufferAttribute(new Float32Array(this.rest.length), 3));
     geometry.setIndex(new THREE.BufferAttribute(skin.indices, 1));
-    const material = new THREE.MeshLambertMaterial({ color, transparent: true, opacity: 0.35, depthWrite: false, side: THREE.DoubleSide });
+    const material = new THREE.MeshLambertMaterial({ color, transparent: true, opacity: 0.45, depthWrite: false, side: THREE.DoubleSide });
     this.mesh = new THREE.Mesh(geometry, material);
     this.offset = new THREE.Vector3();
     scene.add(this.mesh);
