@@ -21,5 +21,8 @@ def test_the_benchmark_reports_calls_games_and_the_collector() -> None:
     assert [r["language"] for r in result["crowd"]] == ["Lua", "Python", "NumPy"]
     assert result["crowd"][2]["vs_numpy"] == 1.0
     assert all(r["script_ms_median"] > 0 and r["frame_ms_p99"] >= r["frame_ms_median"] for r in result["crowd"])
-    assert [r["collector"] for r in result["gc"]] == ["automatic (LuaJIT's pacing)", "budget 256 KB per frame"]
+    assert [r["collector"] for r in result["gc"]] == [
+        "automatic (LuaJIT's pacing)", "budget 32 KB per frame", "budget 64 KB per frame", "budget 256 KB per frame"
+    ]  # fmt: skip
+    assert all(r["cpu_ms_max"] >= r["cpu_ms_p99"] >= r["cpu_ms_median"] > 0 for r in result["gc"])
     assert set(result["meets_targets"]) == {"lua_call", "script_layer"}

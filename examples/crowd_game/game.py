@@ -5,7 +5,7 @@ takes its place). Run it: loligo run examples/crowd_game/game.py --frames 300 --
 
 import math
 
-from loligo.script.api import AnimationPlayer, Events, Unit, World
+from loligo.script.api import AnimationPlayer, Event, Events, Unit, World
 
 ARENA = 40.0  # metres: targets fall in [-ARENA/2, ARENA/2] on x and z
 ARRIVE = 0.5  # metres from the target counts as arrived
@@ -17,14 +17,14 @@ positions = World.buffer(3 * 65536)  # bulk buffers: 3 numbers per slot, 1 per s
 headings = World.buffer(65536)
 
 
-def clip_named(name):
+def clip_named(name: str) -> int:
     for c in range(World.clip_count()):
         if World.clip_name(c) == name:
             return c
     raise ValueError("no clip named " + name)
 
 
-def gait_of(speed):
+def gait_of(speed: float) -> int:
     if speed < 1.2:
         return 1
     if speed < 2.2:
@@ -32,7 +32,7 @@ def gait_of(speed):
     return 3
 
 
-def new_target(i):
+def new_target(i: int) -> None:
     crowd["tx"][i] = (World.random() - 0.5) * ARENA
     crowd["tz"][i] = (World.random() - 0.5) * ARENA
     crowd["speed"][i] = 0.5 + 2.5 * World.random()
@@ -43,7 +43,7 @@ def new_target(i):
     AnimationPlayer.set_speed(crowd["units"][i], 0.6 + 0.4 * crowd["speed"][i])
 
 
-def spawn(i):
+def spawn(i: int) -> None:
     x, z = (World.random() - 0.5) * ARENA, (World.random() - 0.5) * ARENA
     unit = World.spawn(GAITS[0], x, 0.0, z, 0.0)
     if i == len(crowd["units"]):
@@ -54,13 +54,13 @@ def spawn(i):
     new_target(i)
 
 
-def init():
+def init() -> None:
     GAITS[:] = [clip_named("12_01"), clip_named("127_14"), clip_named("49_15")]
     for i in range(int(World.setting("characters", 200))):
         spawn(i)
 
 
-def update(dt):
+def update(dt: float) -> None:
     n = World.get_positions(positions)
     World.get_headings(headings)
     units, slots, tx, tz, speed = crowd["units"], crowd["slots"], crowd["tx"], crowd["tz"], crowd["speed"]
@@ -81,7 +81,7 @@ def update(dt):
     World.set_headings(headings, n)
 
 
-def on_event(event):
+def on_event(event: Event) -> None:
     if event.name != "arrived":
         return
     i = crowd["by_slot"][Unit.slot(event.unit)]
@@ -93,5 +93,5 @@ def on_event(event):
         new_target(i)
 
 
-def shutdown():
+def shutdown() -> None:
     print(f"crowd_game: {World.unit_count()} characters after {World.frame()} frames")

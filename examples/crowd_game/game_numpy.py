@@ -17,7 +17,7 @@ positions = World.buffer(3 * 65536)
 headings = World.buffer(65536)
 
 
-def update(dt):
+def update(dt: float) -> None:
     n = World.get_positions(positions)
     World.get_headings(headings)
     slots = np.array(crowd["slots"])

@@ -10,9 +10,9 @@ game loop: the script's callbacks (the "script layer", the issue's target) and t
 from __future__ import annotations
 
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from time import perf_counter
+from time import perf_counter, thread_time
 
 import numpy as np
 
@@ -141,17 +141,25 @@ def crowd_frames(clips: list[CompressedClip], game_dir: Path, characters: int, f
     return rows
 
 
-def gc_budget(clips: list[CompressedClip], frames: int, budget_kb: int, folder: Path) -> list[dict]:
-    """The garbage game's frame time (script + collector) with LuaJIT's own pacing and with the budget."""
+def gc_budget(clips: list[CompressedClip], frames: int, budgets_kb: Sequence[int], folder: Path) -> list[dict]:
+    """The garbage game's frame time (script + collector) with LuaJIT's own pacing and with the budget: wall
+    milliseconds, and the thread's CPU milliseconds per frame (which other processes' load does not inflate)."""
     (folder / "garbage.lua").write_text(_GARBAGE_GAME)
     rows = []
-    for label, kb in (("automatic (LuaJIT's pacing)", 0), (f"budget {budget_kb} KB per frame", budget_kb)):
+    runs = [("automatic (LuaJIT's pacing)", 0)] + [(f"budget {kb} KB per frame", kb) for kb in budgets_kb]
+    for label, kb in runs:
         with GameLoop(folder / "garbage.lua", clips, gc_step_kb=kb, log=_quiet) as loop:
-            loop.run(frames)
-            script_gc = np.array(loop.times.script) + np.array(loop.times.gc)
-            rows.append({"collector": label, "ms_median": float(np.median(script_gc)),
-                         "ms_p99": float(np.percentile(script_gc, 99)), "ms_max": float(script_gc.max()),
-                         "memory_kb": loop.game.memory_kb()})  # fmt: skip
+            cpu = []
+            for _ in range(frames):
+                t0 = thread_time()
+                loop.step()
+                cpu.append((thread_time() - t0) * 1e3)
+            wall = np.array(loop.times.script) + np.array(loop.times.gc)
+            cpu_ms = np.array(cpu)
+            rows.append({"collector": label, "ms_median": float(np.median(wall)),
+                         "ms_p99": float(np.percentile(wall, 99)), "ms_max": float(wall.max()),
+                         "cpu_ms_median": float(np.median(cpu_ms)), "cpu_ms_p99": float(np.percentile(cpu_ms, 99)),
+                         "cpu_ms_max": float(cpu_ms.max()), "memory_kb": loop.game.memory_kb()})  # fmt: skip
     return rows
 
 
@@ -170,14 +178,14 @@ def run(
     frames: int = 300,
     calls: int = 200_000,
     repeats: int = 5,
-    budget_kb: int = 256,
+    budgets_kb: Sequence[int] = (32, 64, 256),
 ) -> dict:
     """Every measurement: ``{"calls": [...], "crowd": [...], "gc": [...], "characters", "frames", "targets",
     "meets_targets": {"lua_call", "script_layer"}}``."""
     game_dir = game_dir or default_game_dir()
     with tempfile.TemporaryDirectory() as tmp:
         calls_rows = call_costs(clips, calls, repeats, Path(tmp))
-        gc_rows = gc_budget(clips, frames, budget_kb, Path(tmp))
+        gc_rows = gc_budget(clips, frames, budgets_kb, Path(tmp))
     crowd_rows = crowd_frames(clips, game_dir, characters, frames)
     lua_call = next(r["us"] for r in calls_rows if r["language"] == "Lua" and r["case"] == "World.nop")
     return {

@@ -22,7 +22,9 @@ def bench_script(
     frames: int = typer.Option(300, min=1, help="Timed frames per game run."),
     calls: int = typer.Option(200_000, min=1000, help="Calls per timing of a single-call case (bulk: calls / 1000)."),
     repeats: int = typer.Option(5, min=1, help="Timings per call case; the fastest is kept."),
-    budget_kb: int = typer.Option(256, min=1, help="Lua collector budget per frame, in KB, for the GC comparison."),
+    budgets_kb: list[int] = typer.Option(
+        [32, 64, 256], "--budget-kb", min=1, help="Lua collector budgets per frame in KB to compare (repeatable)."
+    ),
     game_dir: Path | None = typer.Option(None, help="Folder of the crowd game (default: examples/crowd_game)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of the tables."),
 ) -> None:
@@ -31,7 +33,7 @@ def bench_script(
     with Progress(console=Console(stderr=True), transient=True) as progress:
         clips = _shipped_clips(progress)
         progress.add_task("bench script", total=None)
-        result = script_bench.run(clips, game_dir, characters, frames, calls, repeats, budget_kb)
+        result = script_bench.run(clips, game_dir, characters, frames, calls, repeats, budgets_kb)
     if as_json:
         typer.echo(json.dumps(result))
         return
@@ -53,11 +55,11 @@ def bench_script(
                       f"{r['vs_numpy']:.2f}x", f"{r['frame_ms_median']:.3f}", f"{r['frame_ms_p99']:.3f}")  # fmt: skip
     console.print(crowd)
     gc = Table(title="Lua collector: script + collector ms per frame, 1000 tables of garbage a frame")
-    for name in ("collector", "median", "p99", "max", "memory KB at the end"):
+    for name in ("collector", "median", "p99", "max", "CPU median", "CPU p99", "CPU max", "memory KB at the end"):
         gc.add_column(name, justify="left" if name == "collector" else "right")
     for r in result["gc"]:
-        gc.add_row(r["collector"], f"{r['ms_median']:.3f}", f"{r['ms_p99']:.3f}", f"{r['ms_max']:.3f}",
-                   f"{r['memory_kb']:,.0f}")  # fmt: skip
+        gc.add_row(r["collector"], *(f"{r[k]:.3f}" for k in ("ms_median", "ms_p99", "ms_max", "cpu_ms_median",
+                   "cpu_ms_p99", "cpu_ms_max")), f"{r['memory_kb']:,.0f}")  # fmt: skip
     console.print(gc)
     met = result["meets_targets"]
     typer.echo(f"targets: Lua call {'met' if met['lua_call'] else 'missed'}, "
