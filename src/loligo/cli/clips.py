@@ -2,23 +2,25 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 import typer
 from rich.console import Console
 from rich.table import Table
+from rich.text import Text
 from rich.tree import Tree
 
 from loligo.anim.clip import SUB_TRACKS, Clip, TrackKind
 from loligo.anim.error import COMPOSITIONS, measure_error
 from loligo.anim.scalar_tracks import ScalarTrackSet
 from loligo.cli.apps import app
+from loligo.cli.output import json_text, plain_console
 from loligo.errors import LoligoError
 from loligo.io import DEFAULT_UNITS, format_of, load_clip, load_clips, save_clip
 from loligo.io.units import parse_length, parse_unit
 
+TREE_LEVELS = 16  # 4 columns a level: deeper would not fit an 80-column terminal beside the names
 UNIT_HELP = "File unit: a name (m, cm, mm, in, ft) or metres per file unit (0.056444). Default: the format's own."
 
 
@@ -79,17 +81,29 @@ def _track_set_summary(tracks: ScalarTrackSet) -> dict:
 
 
 def _skeleton_tree(clip: Clip) -> Tree:
+    """The hierarchy down to TREE_LEVELS levels; deeper bones are counted on the last level shown (a deep chain
+    drawn whole would print indentation quadratic in its depth)."""
     sk = clip.skeleton
-    tree = Tree(f"[bold]skeleton[/] ({sk.num_bones} bones)")
+    depths = sk.depths()
+    tree = Tree(Text.assemble(("skeleton", "bold"), f" ({sk.num_bones} bones)"))
     nodes: dict[int, Tree] = {}
+    anchor_of: dict[int, int] = {}  # a bone not drawn -> the drawn bone on the last level above it
+    hidden: dict[int, int] = {}  # a drawn bone -> how many bones below it are not drawn
     for i, (name, parent) in enumerate(zip(sk.names, sk.parents, strict=True)):
-        nodes[i] = (nodes[parent] if parent >= 0 else tree).add(f"{name} [dim]#{i}[/]")
+        if depths[i] < TREE_LEVELS:
+            nodes[i] = (nodes[parent] if parent >= 0 else tree).add(Text.assemble(name, (f" #{i}", "dim")))
+        else:
+            anchor = parent if parent in nodes else anchor_of[parent]
+            anchor_of[i] = anchor
+            hidden[anchor] = hidden.get(anchor, 0) + 1
+    for anchor, count in hidden.items():
+        nodes[anchor].add(Text(f"... {count} more bones below", style="dim"))
     return tree
 
 
 def _print_clip(console: Console, path: Path, fmt: str, summary: dict, clip: Clip, tree: bool) -> None:
     head = Table.grid(padding=(0, 2))
-    head.add_row("[bold]clip[/]", f"{summary['name']!r} ({path.name}, {fmt})")
+    head.add_row(Text("clip", style="bold"), f"{summary['name']!r} ({path.name}, {fmt})")
     head.add_row("sample rate", f"{summary['sample_rate_hz']:g} Hz")
     head.add_row("duration", f"{summary['duration_s']:.4g} s")
     head.add_row("samples", str(summary["samples"]))
@@ -110,7 +124,7 @@ def _print_clip(console: Console, path: Path, fmt: str, summary: dict, clip: Cli
 
 def _print_track_set(console: Console, path: Path, summary: dict) -> None:
     head = Table.grid(padding=(0, 2))
-    head.add_row("[bold]track list[/]", f"{summary['name']!r} ({path.name}, acl)")
+    head.add_row(Text("track list", style="bold"), f"{summary['name']!r} ({path.name}, acl)")
     head.add_row("sample rate", f"{summary['sample_rate_hz']:g} Hz")
     head.add_row("duration", f"{summary['duration_s']:.4g} s")
     head.add_row("samples", str(summary["samples"]))
@@ -146,9 +160,9 @@ def inspect(
     summaries = [_track_set_summary(x) if isinstance(x, ScalarTrackSet) else _clip_summary(x, scale) for x in items]
     if as_json:
         key = "track_lists" if isinstance(items[0], ScalarTrackSet) else "clips"
-        typer.echo(json.dumps({"file": str(file), "format": fmt, key: summaries}, indent=2))
+        typer.echo(json_text({"file": str(file), "format": fmt, key: summaries}, indent=2))
         return
-    console = Console()
+    console = plain_console()
     for i, (item, summary) in enumerate(zip(items, summaries, strict=True)):
         if isinstance(item, ScalarTrackSet):
             _print_track_set(console, file, summary)
@@ -213,12 +227,13 @@ def diff(
         )
         if top:
             summary["bones"] = summary["bones"][:top]
-        typer.echo(json.dumps(summary, indent=2))
+        typer.echo(json_text(summary, indent=2))
         return
-    console = Console()
+    console = plain_console()
     head = Table.grid(padding=(0, 2))
     head.add_row(
-        "[bold]error[/]", f"{candidate.name} against {reference.name}: {ref.num_bones} bones, {ref.num_samples} samples"
+        Text("error", style="bold"),
+        f"{candidate.name} against {reference.name}: {ref.num_bones} bones, {ref.num_samples} samples",
     )
     head.add_row("shell", f"{report.shell[0] * 100:g} cm, {composition} composition")
     head.add_row(

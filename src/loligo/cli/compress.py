@@ -17,8 +17,8 @@ from rich.table import Table
 
 from loligo.anim.clip import SUB_TRACKS
 from loligo.cli.apps import app, bench_app
-from loligo.cli.output import wide_console
-from loligo.errors import LoligoError
+from loligo.cli.output import json_text, plain_console, print_error, wide_console
+from loligo.errors import CompressionError, LoligoError
 
 if TYPE_CHECKING:
     from loligo.anim.runtime import CompressedClip
@@ -53,6 +53,8 @@ def compress_file(src: str, dst: str, error: float, shell: float, profile: str, 
         seconds = time.perf_counter() - start
         report = measure_error(clip, compressed.decompress(), shell=shell)
         compressed.save(dst)
+    except CompressionError as exc:  # about the clip, so the file is named here
+        return {"input": src, "error": f"{src}: {exc}"}
     except (LoligoError, OSError) as exc:
         return {"input": src, "error": str(exc)}
     sizes = compressed.sizes()
@@ -137,12 +139,11 @@ def compress_cmd(
 def _report(results: list[dict], as_json: bool) -> None:
     if as_json:
         for r in results:
-            typer.echo(json.dumps(r))
+            typer.echo(json_text(r))
         return
-    err = Console(stderr=True)
     for r in results:
         if "error" in r:
-            err.print(f"[bold red]error:[/] {r['error']}", highlight=False, markup=True, soft_wrap=True)
+            print_error(r["error"])
     ok = [r for r in results if "error" not in r]
     if not ok:
         return
@@ -243,9 +244,9 @@ def stats_cmd(
     """Sizes of a .lanim file by part (header, names, keys by track type, jump frames), bits per key, keys per track."""
     st = clip_stats(src)
     if as_json:
-        typer.echo(json.dumps(st))
+        typer.echo(json_text(st))
         return
-    console = Console()
+    console = plain_console()
     b = st["bytes"]
     console.print(f"{src}: profile {st['profile']}, {st['bones']} bones, {st['samples']} samples at "
                   f"{st['sample_rate']:g} Hz, threshold {st['threshold_cm']:g} cm, shell {st['shell_cm']:g} cm")  # fmt: skip

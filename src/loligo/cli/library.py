@@ -12,7 +12,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from loligo.cli.apps import app, bench_app
-from loligo.cli.output import wide_console
+from loligo.cli.output import print_error, wide_console
 from loligo.library.run import RunSummary
 
 library_app = typer.Typer(
@@ -105,9 +105,8 @@ def _print_run(dst: Path, summary: RunSummary, as_json: bool) -> None:
     if as_json:
         typer.echo(json.dumps(result))
         return
-    err = Console(stderr=True)
     for source, message in summary.failures:
-        err.print(f"[bold red]failed:[/] {source}: {message}", highlight=False, soft_wrap=True, markup=True)
+        print_error(f"{source}: {message}", "failed:")
     lost = f", {summary.lost} lost with their workers (rerun to redo)" if summary.lost else ""
     typer.echo(f"{dst}: {summary.done} compressed, {summary.skipped} already recorded, {summary.failed} failed{lost} "
                f"of {summary.total} clips in {summary.seconds:.1f} s ({result['clips_per_s']:.1f} clips/s, "
@@ -180,10 +179,9 @@ def verify_cmd(
         typer.echo(json.dumps({"checked": len(results), "bad": [{"source": rec.source, **r} for rec, r in bad],
                                "max_error_cm": worst * 100}))  # fmt: skip
     else:
-        err = Console(stderr=True)
         for rec, r in bad:
             why = r.get("error") or f"max error {r['max_error_m'] * 100:.5f} cm over its bound"
-            err.print(f"[bold red]bad:[/] {rec.output}: {why}", highlight=False, soft_wrap=True)
+            print_error(f"{rec.output}: {why}", "bad:")
         typer.echo(f"{dst}: {len(results) - len(bad)} of {len(results)} files verified, max error {worst * 100:.5f} cm")
     if bad:
         raise typer.Exit(2)

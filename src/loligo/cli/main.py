@@ -5,12 +5,11 @@ from __future__ import annotations
 import sys
 
 import typer
-from rich.console import Console
-from rich.text import Text
 
 from loligo import __version__
 from loligo.anim import limits
 from loligo.cli.apps import app
+from loligo.cli.output import print_error
 from loligo.errors import LoligoError
 
 
@@ -62,6 +61,5 @@ def main() -> None:
     try:
         app()
     except LoligoError as exc:
-        # A Text, not markup: messages quote file content such as "[" that rich would parse.
-        Console(stderr=True).print(Text.assemble(("error: ", "bold red"), str(exc)), highlight=False, soft_wrap=True)
+        print_error(str(exc))
         sys.exit(2)

@@ -19,6 +19,7 @@ from loligo.errors import CompressionError
 TARGET_MARGIN = 0.999
 TIGHTEN = 0.98
 MAX_TIGHTEN = 40
+MAX_MAGNITUDE = 1e6
 
 
 def _per_bone(value: float | np.ndarray, n: int, what: str, positive: bool) -> np.ndarray:
@@ -29,6 +30,18 @@ def _per_bone(value: float | np.ndarray, n: int, what: str, positive: bool) -> n
     if not np.all(np.isfinite(arr)) or np.any(arr <= 0 if positive else arr < 0):
         raise CompressionError(f"the {what} must be {'positive' if positive else 'non-negative'} metres, not {value!r}")
     return arr
+
+
+def _check_range(clip: Clip) -> None:
+    """Refuse translations and scales the quantizer cannot represent (a wrong unit, most likely)."""
+    for values, what, unit in ((clip.translations, "translation", " m"), (clip.scales, "scale", "")):
+        far = np.abs(values) > MAX_MAGNITUDE
+        if np.any(far):
+            s, b, _ = np.argwhere(far)[0]
+            raise CompressionError(
+                f"bone {clip.skeleton.names[b]!r} has a {what} of {np.abs(values[s, b]).max():g}{unit} at sample {s}: "
+                f"the compressor handles magnitudes up to {MAX_MAGNITUDE:g}{unit} (is the unit right?)"
+            )
 
 
 def assemble(
@@ -68,6 +81,7 @@ def compress(
         raise CompressionError(f"unknown profile {profile!r}: expected one of {', '.join(PROFILES)}")
     if not (np.isfinite(jump_interval) and jump_interval > 0):
         raise CompressionError(f"the jump interval must be a positive number of seconds, not {jump_interval!r}")
+    _check_range(clip)
     shells = _per_bone(shell, clip.num_bones, "shell distance", positive=False)
     bounds = _per_bone(error, clip.num_bones, "error threshold", positive=True)
     error = float(bounds.min())
