@@ -12,7 +12,7 @@ from distributed import Client
 
 from loligo.dataset import PoseDataset
 from loligo.errors import LoligoError
-from loligo.library.run import compress_library, plan
+from loligo.library.run import LOOPBACK_ANY_PORT, compress_library, plan
 from loligo.library.tree import Settings
 from loligo.math.transform import compose_matrices, forward_kinematics
 
@@ -28,7 +28,7 @@ def library(tmp_path_factory):
         shutil.copyfile(DATA / "acl" / f"{name}.acl.sjson", src / "acl" / f"{name}.acl.sjson")
     shutil.copyfile(DATA / "bvh" / "12_01.bvh", src / "12_01.bvh")  # another hierarchy
     # Threads in this process: the library code is the same, without the start-up of worker processes.
-    with Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None) as client:
+    with Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=LOOPBACK_ANY_PORT) as client:
         summary = compress_library(plan(src, dst, Settings()), client)
     assert summary.done == len(CLIPS) + 1
     return dst

@@ -20,7 +20,7 @@ from conftest import DATA
 import loligo
 from loligo.io import format_of, load_clip, unit_of
 from loligo.library.catalogue import CATALOGUE_NAME, Catalogue
-from loligo.library.run import compress_library, dask_client, plan, verify_library
+from loligo.library.run import LOOPBACK_CLI, compress_library, dask_client, plan, verify_library
 from loligo.library.tree import Settings
 
 SMALL = ["81_16", "82_01", "76_07", "93_01", "103_01", "140_05"]  # real CMU clips of 2 to 6 samples, 44 bones
@@ -91,6 +91,9 @@ def test_local_cluster_compresses_records_verifies_and_a_rerun_does_nothing(tmp_
     job = plan(src, dst, Settings())
     assert job.total == len(SMALL) + 2 and len(job.todo) == job.total
     with dask_client(workers=2) as client:
+        info = client.scheduler_info()
+        assert info["address"].startswith("tcp://127.0.0.1:") and len(info["workers"]) == 2
+        assert all(address.startswith("tcp://127.0.0.1:") for address in info["workers"])
         summary = compress_library(job, client)
         checked = verify_library(dst, client)
     assert (summary.done, summary.failed, summary.lost) == (len(SMALL) + 1, 1, 0)
@@ -150,9 +153,14 @@ def test_sigint_then_sigkill_of_the_client_lose_only_the_clips_in_flight(tmp_pat
 def dask_cluster(tmp_path):
     """A real `dask scheduler` and two `dask worker` processes on 127.0.0.1: ``(address, worker processes)``."""
     info = tmp_path / "scheduler.json"
-    procs = [subprocess.Popen([BIN / "dask", "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-                               "--scheduler-file", info], start_new_session=True,
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]  # fmt: skip
+    procs = [
+        subprocess.Popen(
+            [BIN / "dask", "scheduler", *LOOPBACK_CLI, "--port", "0", "--scheduler-file", info],
+            start_new_session=True,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+    ]
     try:
         deadline = time.monotonic() + 60
         while not info.is_file() or not info.read_text().strip():
@@ -160,9 +168,14 @@ def dask_cluster(tmp_path):
             time.sleep(0.05)
         address = json.loads(info.read_text())["address"]
         for _ in range(2):
-            procs.append(subprocess.Popen([BIN / "dask", "worker", address, "--nthreads", "1", "--no-nanny",
-                                           "--host", "127.0.0.1", "--no-dashboard"], start_new_session=True,
-                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))  # fmt: skip
+            procs.append(
+                subprocess.Popen(
+                    [BIN / "dask", "worker", address, "--nthreads", "1", "--no-nanny", *LOOPBACK_CLI],
+                    start_new_session=True,
+                    stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL,
+                )
+            )
         from distributed import Client
 
         with Client(address, timeout="30s") as client:

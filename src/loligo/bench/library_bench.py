@@ -20,7 +20,7 @@ from pathlib import Path
 
 from loligo.bench.shared import shared_dir
 from loligo.library.catalogue import Catalogue, ClipRecord
-from loligo.library.run import compress_library, dask_client, plan
+from loligo.library.run import LOOPBACK_CLI, compress_library, dask_client, plan
 from loligo.library.tree import Settings, find_sources, sha256_of
 
 
@@ -48,14 +48,13 @@ def external_cluster(workers: int, folder: Path) -> Iterator[str]:
     dask = Path(sys.executable).parent / "dask"
     info = folder / "scheduler.json"
     quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "start_new_session": True}
-    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-                               "--scheduler-file", info], **quiet)]  # fmt: skip
+    procs = [subprocess.Popen([dask, "scheduler", *LOOPBACK_CLI, "--port", "0", "--scheduler-file", info], **quiet)]
     try:
         while not (info.is_file() and info.read_text().strip()):
             time.sleep(0.05)
         address = json.loads(info.read_text())["address"]
-        procs += [subprocess.Popen([dask, "worker", address, "--nthreads", "1", "--no-dashboard", "--host",
-                                    "127.0.0.1"], **quiet) for _ in range(workers)]  # fmt: skip
+        procs += [subprocess.Popen([dask, "worker", address, "--nthreads", "1", *LOOPBACK_CLI], **quiet)
+                  for _ in range(workers)]  # fmt: skip
         yield address
     finally:
         for p in procs:
@@ -104,8 +103,7 @@ def overheads(folder: Path, src: Path) -> dict:
     with dask_client(workers=2) as client:
         client.submit(int, 0).result()
         start = time.perf_counter()
-        for f in client.map(int, range(tasks), pure=False):
-            f.result()
+        client.gather(client.map(int, range(tasks), pure=False))  # submitted at once, as a compress run does
         task_s = (time.perf_counter() - start) / tasks
     return {"catalogue_row_ms": row_s * 1e3, "hash_mb_per_s": hash_mb_per_s, "empty_task_ms": task_s * 1e3,
             "tasks_per_s": 1 / task_s}  # fmt: skip

@@ -22,6 +22,11 @@ from loligo.library.catalogue import Catalogue, ClipRecord
 from loligo.library.clip_job import compress_clip, export_clip, verify_clip
 from loligo.library.tree import Settings, SourceClip, find_sources, sha256_of
 
+LOOPBACK_ANY_PORT = "127.0.0.1:0"
+# What `dask scheduler` and `dask worker` need to listen on 127.0.0.1 only (their HTTP servers default to
+# every interface).
+LOOPBACK_CLI = ("--host", "127.0.0.1", "--no-dashboard", "--dashboard-address", LOOPBACK_ANY_PORT)
+
 
 @contextlib.contextmanager
 def dask_client(workers: int | None = None, scheduler: str | None = None) -> Iterator[object]:
@@ -39,9 +44,12 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
         finally:
             client.close()
         return
-    # One thread per process: the compressor holds the GIL most of the time.
+    # One thread per process: the compressor holds the GIL most of the time. Every server of the cluster (the
+    # diagnostics HTTP servers too, which run even without a dashboard) on a free port of 127.0.0.1; its logs
+    # only when critical (a clip's failure reaches the client as that clip's result).
     cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address=None, silence_logs=logging.ERROR)  # fmt: skip
+                           host="127.0.0.1", dashboard_address=LOOPBACK_ANY_PORT,
+                           worker_dashboard_address=LOOPBACK_ANY_PORT, silence_logs=logging.CRITICAL)  # fmt: skip
     try:
         with Client(cluster) as client:
             yield client
