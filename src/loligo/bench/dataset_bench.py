@@ -25,8 +25,9 @@ CMU_CLIPS = ("01_01", "12_01")
 TARGETS = {"disk_ratio": 20.0, "speed_vs_raw_2_threads": 0.5}
 
 
-def build_library(dst: Path, workers: int = 2) -> Path:
-    """Compress the shared CMU BVH clips into a library at ``dst`` (with ``loligo library``'s own code)."""
+def build_library(dst: Path, error_m: float = 1e-4, workers: int = 2) -> Path:
+    """Compress the shared CMU BVH clips into a library at ``dst`` with the error bound ``error_m`` metres (with
+    ``loligo library``'s own code)."""
     from loligo.library.run import compress_library, dask_client, plan
     from loligo.library.tree import Settings
 
@@ -34,7 +35,7 @@ def build_library(dst: Path, workers: int = 2) -> Path:
     src.mkdir(parents=True, exist_ok=True)
     for name in CMU_CLIPS:
         shutil.copyfile(shared_dir() / "data" / "bvh" / f"{name}.bvh", src / f"{name}.bvh")
-    job = plan(src, dst, Settings(unit=str(BVH_UNITS[CMU_CLIPS[0]])))
+    job = plan(src, dst, Settings(error_m=error_m, unit=str(BVH_UNITS[CMU_CLIPS[0]])))
     with dask_client(workers=workers) as client:
         compress_library(job, client)
     return dst
@@ -105,14 +106,16 @@ def _rate(fn: Callable[[], object], poses: int) -> float:
 
 
 def run(library: Path | None = None, where: str | None = None, window: int = 32, batch_size: int = 64,
-        batches: int = 20, repeats: int = 5, seed: int = 0,
+        batches: int = 20, repeats: int = 5, seed: int = 0, error_m: float = 1e-4,
         on_step: Callable[[str], None] = lambda what: None) -> dict:  # fmt: skip
-    """Measure both readers on the same ``batches`` random batches; see the module doc."""
+    """Measure both readers on the same ``batches`` random batches; see the module doc. ``error_m``: the bound of
+    the library the benchmark makes when it is given none."""
     with tempfile.TemporaryDirectory(prefix="loligo-bench-dataset-") as tmp:
         tmp_path = Path(tmp)
+        library_given = library is not None
         if library is None:
             on_step("compress the CMU clips")
-            library = build_library(tmp_path / "library")
+            library = build_library(tmp_path / "library", error_m)
         load_before = os.getloadavg()[0]
         datasets = {(threads, space): PoseDataset(library, where, window=window, batch_size=batch_size, seed=seed,
                                                   threads=threads, space=space)
@@ -137,7 +140,7 @@ def run(library: Path | None = None, where: str | None = None, window: int = 32,
             d.close()
     result = {
         "clips": len(ds.clips), "bones": ds.num_bones, "frames": int(sum(r.samples for r in ds.clips)),
-        "window": window, "batch_size": batch_size, "batches": batches, "repeats": repeats,
+        "error_cm": None if library_given else error_m * 100, "window": window, "batch_size": batch_size, "batches": batches, "repeats": repeats,
         "lanim_bytes": lanim_bytes, "raw_npz_bytes": raw_bytes, "disk_ratio": raw_bytes / lanim_bytes,
         "raw_poses_per_s": rates["raw"],
         **{f"{space}_poses_per_s_{t}_thread{'s' if t > 1 else ''}": rates[(t, space)]

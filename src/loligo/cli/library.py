@@ -225,21 +225,25 @@ def bench_dataset(
     batch_size: int = typer.Option(64, "--batch-size", min=1, help="Windows per batch."),
     batches: int = typer.Option(20, min=1, help="Random batches per timed repeat."),
     repeats: int = typer.Option(5, min=1, help="Timed repeats (interleaved); the fastest of each reader is kept."),
+    error: str = typer.Option("0.01cm", "--error", help="Error bound of the library it makes (without --library)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of the table."),
 ) -> None:
     """PoseDataset (1 and 2 threads, local and object space) against raw float32 .npz files read through
     memory maps, on the same random windows: poses per second and bytes on disk."""
     from loligo.bench import dataset_bench
+    from loligo.io.units import parse_length
 
+    error_m = parse_length(error)
     with Progress(TextColumn("bench dataset: {task.description}"), console=Console(stderr=True), transient=True) as p:
         task = p.add_task("start")
-        result = dataset_bench.run(library, where, window, batch_size, batches, repeats,
+        result = dataset_bench.run(library, where, window, batch_size, batches, repeats, error_m=error_m,
                                    on_step=lambda what: p.update(task, description=what))  # fmt: skip
     if as_json:
         typer.echo(json.dumps(result))
         return
     met, targets = result["targets_met"], result["targets"]
-    table = Table(title=f"{result['clips']} clips, {result['bones']} bones, {result['frames']:,} frames; "
+    bound = "" if result["error_cm"] is None else f" compressed to {result['error_cm']:g} cm"
+    table = Table(title=f"{result['clips']} clips, {result['bones']} bones, {result['frames']:,} frames{bound}; "
                         f"{result['batches']} batches of {result['batch_size']} windows of {result['window']} frames "
                         f"({result['cpu_count']} cores, load {result['load_average_before']:.1f} -> "
                         f"{result['load_average_after']:.1f})")  # fmt: skip
