@@ -48,7 +48,7 @@ async function loadClip(index) {
   Object.assign(state, { meta, tracks, frame: 0, hoveredBone: -1 });
   $('mesh-label').hidden = !skin;
   $('clip-title').textContent = `${meta.file}${meta.name ? ` (${meta.name})` : ''}: ${bones} bones, ` +
-    `${meta.samples} samples at ${meta.sample_rate} Hz, ${meta.duration.toFixed(2)} s`;
+    `${meta.samples} samples at ${+meta.sample_rate.toPrecision(6)} Hz, ${meta.duration.toFixed(2)} s`;
   $('scrub').max = meta.samples - 1;
   scene.setClip(meta, tracks, skin);
   scene.setHighlight(meta.error?.worst_bone ?? -1, -1);

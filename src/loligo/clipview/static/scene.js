@@ -36,7 +36,9 @@ class SkeletonView {
     // The compressed skeleton is drawn wider and see-through over the raw one, so that both show where they meet.
     const material = new THREE.MeshLambertMaterial(
       seeThrough ? { color: 0xffffff, transparent: true, opacity: 0.5, depthWrite: false } : { color: 0xffffff });
-    this.capsules = new THREE.InstancedMesh(new THREE.CapsuleGeometry(radius, 1, 4, 10), material, this.bones.length);
+    // A unit-height cylinder stretched to each bone's length, with a sphere at each joint: a capsule whose ends do
+    // not stretch with the bone (CapsuleGeometry's caps would).
+    this.capsules = new THREE.InstancedMesh(new THREE.CylinderGeometry(radius, radius, 1, 10), material, this.bones.length);
     this.joints = new THREE.InstancedMesh(new THREE.SphereGeometry(radius * 1.5, 10, 8), material, parents.length);
     const lineGeometry = new THREE.BufferGeometry();
     lineGeometry.setAttribute('position', new THREE.BufferAttribute(new Float32Array(this.bones.length * 6), 3));
