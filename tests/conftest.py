@@ -7,6 +7,9 @@ from pathlib import Path
 
 import pytest
 
+# Numba counts its runtime's allocations only when this is set before it loads (the allocation tests read them).
+os.environ.setdefault("NUMBA_NRT_STATS", "1")
+
 from loligo.bench.shared import BVH_UNITS
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 from conftest import DATA
-from numba.core.runtime import _nrt_python, rtsys
+from numba.core.runtime import rtsys
 
 from loligo.anim.offline.compress import compress
 from loligo.anim.runtime.compressed_clip import CompressedClip
@@ -59,11 +59,10 @@ def assert_pose(pose, expected, what: str) -> None:
 
 def allocations(run_frames, empty_call) -> tuple[int, int, int]:
     """What ``run_frames()`` allocates beyond what as many calls of ``empty_call()`` (the same Numba dispatch,
-    no work) do: ``(bytes it keeps, bytes its peak goes over the empty call's, Numba runtime allocations)``.
+    no work) do: ``(bytes it keeps, bytes its peak goes over the empty call's, Numba runtime allocations)``
+    (counted by Numba when ``NUMBA_NRT_STATS`` is set, as ``conftest`` does before Numba loads).
     ``run_frames`` returns how many kernel calls it made. (Numba wraps every array argument in a runtime
     record when it enters compiled code: those are the dispatch's, not the kernel's.)"""
-    was_counting = _nrt_python.memsys_stats_enabled()
-    _nrt_python.memsys_enable_stats()
     tracemalloc.start()
     try:
         tracemalloc.reset_peak()
@@ -80,6 +79,4 @@ def allocations(run_frames, empty_call) -> tuple[int, int, int]:
         nrt = rtsys.get_allocation_stats().alloc - nrt
     finally:
         tracemalloc.stop()
-        if not was_counting:
-            _nrt_python.memsys_disable_stats()
     return after - before, (peak - before) - (dispatch_peak - base), nrt - calls * nrt_per_call

@@ -149,3 +149,20 @@ def test_sample_many_equals_sample_at_every_time(clips):
         np.testing.assert_allclose(rot32, rot, atol=1e-6)
     empty = sample_many(clips[0], np.zeros(0))
     assert empty[0].shape == (0, len(clips[0].bone_names), 4)
+
+
+def test_a_player_built_with_its_instances_equals_one_added_to_instance_by_instance(clips):
+    added, _ = crowd(clips, 25, seed=7)
+    built = BatchPlayer.build(
+        clips, added.clip_indices, times=added.times, speeds=added.speeds.copy(), loops=added.loops.copy()
+    )
+    for player in (added, built):
+        player.advance(0.7)
+        player.seek(3, 0.2)
+    for got, want in zip((built.rotations, built.translations, built.scales, built.parents, built.bone_offsets),
+                         (added.rotations, added.translations, added.scales, added.parents, added.bone_offsets),
+                         strict=True):  # fmt: skip
+        np.testing.assert_array_equal(got, want)
+    assert BatchPlayer.build(clips, []).num_instances == 0
+    with pytest.raises(IndexError):
+        BatchPlayer.build(clips, [0, len(clips)])

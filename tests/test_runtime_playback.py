@@ -16,7 +16,6 @@ from runtime_clips import CASES, allocations, assert_pose, case_id, compressed
 from loligo.anim.clip import Clip
 from loligo.anim.offline.compress import compress
 from loligo.anim.runtime.compressed_clip import CompressedClip
-from loligo.anim.runtime.cursor import advance_range
 from loligo.anim.runtime.layout import BITSQUID, GRID, SPARSE
 from loligo.anim.runtime.playback import Playback, pose_buffers
 from loligo.bench.compression_bench import shared_clip
@@ -162,7 +161,7 @@ def test_moves_allocate_nothing_over_1000_frames(clip_of):
         return 1010
 
     def empty() -> None:
-        advance_range(player._tables, player._state, 0.0, 0, 0, player.pose())
+        player._job.advance(0.0, 0, 0)  # the same kernel dispatch, no instance moved
 
     kept, peak, nrt = allocations(frames, empty)
     # One pose is 44 x 10 float32 (1760 bytes): a frame that allocated one would show in the peak.

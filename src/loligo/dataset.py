@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from loligo.anim.runtime import CompressedClip
-from loligo.anim.runtime.cursor import build_tables, new_state, raise_for, sample_times
+from loligo.anim.runtime.cursor import build_tables, new_state, raise_for
+from loligo.anim.runtime.playback_job import sample_times
 from loligo.engine.scene_graph import scene_graph_kernel
 from loligo.errors import LoligoError
 from loligo.library.catalogue import Catalogue, ClipRecord

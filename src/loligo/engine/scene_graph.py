@@ -16,6 +16,9 @@ from loligo.jobs import JobSystem
 from loligo.jobs.scheduler import Scope
 from loligo.math.kernels import rotation_scale
 
+INLINES = ("loligo.math.kernels",)  # modules compiled into this module's cached Numba code
+INLINES_DIGEST = "02c8c876fe320cae"  # loligo.numba_options.sources_digest(INLINES): a test asks for the new value
+
 
 @njit(nogil=True, cache=True, fastmath=True)
 def scene_graph_kernel(

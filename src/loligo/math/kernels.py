@@ -4,8 +4,7 @@ Every kernel takes and returns scalars (a quaternion is ``x, y, z, w``), so that
 keep their values in registers; ``inline="always"`` puts the body into the caller's code (Numba then compiles
 it with the caller's options, e.g. ``fastmath`` in the scene graph). The vectorised NumPy forms for whole
 arrays live in :mod:`loligo.math.quat`. A compiled caller's on-disk cache does not see a change here by itself:
-:data:`KERNELS_VERSION` is part of the cache key of the modules that inline these (see
-:mod:`loligo.anim.runtime.kernel_cache`).
+each caller records a digest of the sources it inlines (:mod:`loligo.numba_cache`).
 """
 
 from __future__ import annotations
@@ -108,6 +107,3 @@ def smallest_three_row(fields, row, top, out, out_row):
             squares += v * v
             slot += 1
     out[out_row, largest] = unit_remainder(squares)
-
-
-KERNELS_VERSION = 1  # bump with any change above: callers compiled into Numba's on-disk cache inline these

@@ -43,6 +43,13 @@ from loligo.math.kernels import (
 )
 from loligo.math.quat import make_continuous, quat_conj, quat_mul, quat_normalize
 
+INLINES = (
+    "loligo.math.kernels",
+    "loligo.anim.runtime.formats",
+    "loligo.anim.runtime.layout",
+)  # modules compiled into this module's cached Numba code
+INLINES_DIGEST = "23e87ade92e28208"  # loligo.numba_options.sources_digest(INLINES): a test asks for the new value
+
 DROP_W_MIN = 0.5  # w of the relative rotation above this everywhere (within 120 degrees): store x, y, z only
 LOOSEN_FACTORS = (1.5, 1.2, 1.08, 1.04) * 2  # a second round still finds room
 BISECTION_STEPS = 14

@@ -8,6 +8,9 @@ from numba import njit
 
 from loligo.math.kernels import rotation_scale
 
+INLINES = ("loligo.math.kernels",)  # modules compiled into this module's cached Numba code
+INLINES_DIGEST = "02c8c876fe320cae"  # loligo.numba_options.sources_digest(INLINES): a test asks for the new value
+
 
 @njit(nogil=True, cache=True)
 def _world_affine(rot, tr, sc, parents, s, world, needed):

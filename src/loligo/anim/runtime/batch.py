@@ -1,177 +1,197 @@
 """Many playing instances at once (a crowd), and one clip at many times at once (for learning).
 
-:class:`BatchPlayer` keeps every instance's cursor and window in struct-of-arrays state and moves a range of
-instances in one call of a Numba ``nogil`` kernel, so that threads of the job system can run disjoint ranges at
-the same time. :func:`sample_many` evaluates one clip at many times, walking one cursor through the sorted times.
+:class:`BatchPlayer` keeps every instance's cursor and window in struct-of-arrays state (the context of a
+:class:`~loligo.anim.runtime.playback_job.PlaybackJob`) and moves a range of instances in one call of a Numba
+``nogil`` kernel, so that threads of the job system can run disjoint ranges at the same time.
+:func:`sample_many` evaluates one clip at many times, walking one cursor through the sorted times.
 """
 
 from __future__ import annotations
 
-import threading
 from collections.abc import Sequence
 
 import numpy as np
 
 from loligo.anim.runtime.compressed_clip import CompressedClip
-from loligo.anim.runtime.cursor import (
-    CursorState,
-    Pose,
-    advance_range,
-    build_tables,
-    new_state,
-    place,
-    raise_for,
-    sample_times,
-    seek_range,
-    state_bytes,
-)
+from loligo.anim.runtime.cursor import WINDOW, CursorState, Pose, new_state, state_bytes
+from loligo.anim.runtime.playback_job import PlaybackJob
+from loligo.anim.runtime.tables import build_tables
+
+# How each array of a CursorState grows with the instances: one row per instance, per instance track, per
+# window row; ``track_start`` and ``bone_start`` are running offsets (one more row than instances).
+_PER_INSTANCE = ("clip", "time", "speed", "loop", "block", "pos", "scratch")
+_OFFSETS = ("track_start", "bone_start")
+_PER_WINDOW_ROW = ("key_time", "key_fields", "key_values")
 
 
 class BatchPlayer:
     """Instances of ``clips`` (the distinct clips they play), each at its own time, speed and loop mode.
 
-    Add every instance with :meth:`add` first: the state and the output arrays are built on first use and
-    built again (new arrays, every instance re-placed at its time) if instances are added later. Instance
-    ``i``'s bones are rows ``bone_offsets[i]:bone_offsets[i+1]`` of ``rotations (total_bones, 4)``,
+    Build it with its instances, ``BatchPlayer.build(clips, clip_indices, times=..., speeds=..., loops=...)``
+    (every instance placed at once), or start empty, ``BatchPlayer(clips)``, and :meth:`add` instances one at a
+    time (each placed when added; the arrays grow by doubling, so adding ``n`` costs ``O(n)`` in all).
+
+    Instance ``i``'s bones are rows ``bone_offsets[i]:bone_offsets[i+1]`` of ``rotations (total_bones, 4)``,
     ``translations`` and ``scales`` ``(total_bones, 3)`` (float32, local space, parents first); ``parents`` gives
-    each row's parent row (``-1`` for roots). :meth:`advance` writes the poses of the instances it moves; the
-    rows of default and constant sub-tracks are written when an instance is placed or restarts at a jump frame
-    only, so the output arrays are the player's: read them, do not write into them.
+    each row's parent row (``-1`` for roots). These are views of the player's buffers: read them again after an
+    :meth:`add` (a growth moves them). :meth:`advance` writes the poses of the instances it moves; the rows of
+    default and constant sub-tracks are written when an instance is placed or restarts at a jump frame only, so
+    the output arrays are the player's: read them, do not write into them.
     """
 
     def __init__(self, clips: Sequence[CompressedClip]) -> None:
         self.clips = list(clips)
         self._tables = build_tables(self.clips)
-        self._clip: list[int] = []
-        self._time: list[float] = []
-        self._speed: list[float] = []
-        self._loop: list[bool] = []
-        self._state: CursorState | None = None
-        self._building = threading.Lock()  # the first advance may come from several threads at once
+        self._n = 0
+        self._use(new_state(self._tables, np.zeros(0, np.int64), [], [], []), _outputs(0), np.zeros(0, np.int32))
+
+    @classmethod
+    def build(
+        cls, clips: Sequence[CompressedClip], clip_indices: Sequence[int] | np.ndarray, *,
+        times: float | np.ndarray = 0.0, speeds: float | np.ndarray = 1.0, loops: bool | np.ndarray = True,
+    ) -> BatchPlayer:  # fmt: skip
+        """A player of instances of ``clips[clip_indices[i]]`` at ``times[i]`` s, ``speeds[i]``, ``loops[i]``
+        (each one value for all, or one per instance), every instance placed."""
+        player = cls(clips)
+        clip = np.asarray(clip_indices, dtype=np.int64).reshape(-1)
+        n = clip.shape[0]
+        if n and not (clip.min() >= 0 and clip.max() < len(player.clips)):
+            raise IndexError(f"clip index outside 0..{len(player.clips) - 1}")
+        times, speeds, loops = (np.broadcast_to(np.asarray(v, dtype), (n,)) for v, dtype in
+                                ((times, np.float64), (speeds, np.float64), (loops, np.bool_)))  # fmt: skip
+        player._append(new_state(player._tables, clip, times, speeds, loops))
+        return player
 
     def add(self, clip_index: int, time: float = 0.0, speed: float = 1.0, loop: bool = True) -> int:
-        """A new instance of ``clips[clip_index]`` at ``time`` seconds playing at ``speed``; returns its id."""
+        """A new instance of ``clips[clip_index]`` at ``time`` seconds playing at ``speed``, placed now; returns
+        its id. The other instances stay where they are."""
         if not 0 <= clip_index < len(self.clips):
             raise IndexError(f"clip index {clip_index} outside 0..{len(self.clips) - 1}")
-        if self._state is not None:  # keep where the existing instances are
-            self._time = [float(t) for t in self._state.time]
-            self._speed = [float(s) for s in self._state.speed]
-            self._loop = [bool(b) for b in self._state.loop]
-            self._state = None
-        self._clip.append(int(clip_index))
-        self._time.append(float(time))
-        self._speed.append(float(speed))
-        self._loop.append(bool(loop))
-        return len(self._clip) - 1
+        self._append(new_state(self._tables, np.array([clip_index], np.int64), [time], [speed], [loop]))
+        return self._n - 1
 
-    def _built(self) -> CursorState:
-        if self._state is None:
-            with self._building:
-                if self._state is None:
-                    self._build()
-        return self._state
+    # -- growth: buffers with room, the state and outputs as views of their used rows ------------------------
 
-    def _build(self) -> None:
-        st = new_state(self._tables, np.array(self._clip, np.int64), self._time, self._speed, self._loop)
-        n = int(st.bone_start[-1])
-        self._out = (np.zeros((n, 4), np.float32), np.zeros((n, 3), np.float32), np.zeros((n, 3), np.float32))
-        err, i = place(self._tables, st, 0, len(self._clip), st.time.copy(), self._out)
-        if err:
-            raise_for(err, self.clips[self._clip[i]], i)
-        parents = [np.zeros(0, np.int64)]
-        for i, c in enumerate(self._clip):
-            p = self.clips[c].layout.parents
-            parents.append(np.where(p >= 0, p + st.bone_start[i], -1))
-        self._parents = np.concatenate(parents).astype(np.int32)
-        self._state = st
+    def _use(self, state: CursorState, out: Pose, parents: np.ndarray) -> None:
+        self._buffers, self._out_buffers, self._parent_buffer = state, out, parents
+        self._views()
+
+    def _views(self) -> None:
+        n, b = self._n, self._bones
+        st = self._buffers
+        t = int(st.track_start[n])
+        rows = {**dict.fromkeys(_PER_INSTANCE, n), **dict.fromkeys(_OFFSETS, n + 1),
+                **dict.fromkeys(_PER_WINDOW_ROW, WINDOW * t)}  # fmt: skip
+        self._state = CursorState(*(a[: rows.get(name, t)] for name, a in zip(CursorState._fields, st, strict=True)))
+        self._out = tuple(a[:b] for a in self._out_buffers)
+        self._parents = self._parent_buffer[:b]
+        self._job = PlaybackJob(self._tables, self._state, self._out, self.clips, rest=False).validate()
+
+    @property
+    def _bones(self) -> int:
+        return int(self._buffers.bone_start[self._n])
+
+    def _append(self, new: CursorState) -> None:
+        """Instances of ``new`` (a fresh state) after the current ones, placed."""
+        n, k = self._n, new.clip.shape[0]
+        old = self._buffers
+        t, b = int(old.track_start[n]), self._bones
+        used = {"n": n, "t": t, "b": b}
+        need = {"n": n + k, "t": t + int(new.track_start[-1]), "b": b + int(new.bone_start[-1])}
+        room = {"n": old.clip.shape[0], "t": old.next_key.shape[0], "b": self._out_buffers[0].shape[0]}
+        if any(need[x] > room[x] for x in need):
+            self._use(*_grown(old, self._out_buffers, self._parent_buffer, used, need))
+        st = self._buffers
+        for name, a, src in zip(CursorState._fields, st, new, strict=True):
+            if name in _OFFSETS:
+                base = a[n]
+                a[n + 1 : n + k + 1] = src[1:] + base
+            elif name in _PER_INSTANCE:
+                a[n : n + k] = src
+            elif name in _PER_WINDOW_ROW:
+                a[WINDOW * t : WINDOW * t + src.shape[0]] = src
+            else:
+                a[t : t + src.shape[0]] = src
+        for i in range(k):
+            p = self.clips[int(new.clip[i])].layout.parents
+            o = b + int(new.bone_start[i])
+            self._parent_buffer[o : o + p.shape[0]] = np.where(p >= 0, p + o, -1)
+        self._n = n + k
+        self._views()
+        self._job.place(n, n + k)
 
     # -- the interface of the engine ----------------------------------------------------------------------
 
     @property
     def num_instances(self) -> int:
-        return len(self._clip)
+        return self._n
 
     @property
     def num_bones(self) -> int:
         """Bones over all instances (rows of the output arrays)."""
-        return int(self._built().bone_start[-1])
+        return self._bones
 
     @property
     def bone_offsets(self) -> np.ndarray:
         """``(N + 1,)`` int64: instance ``i``'s rows are ``bone_offsets[i]:bone_offsets[i+1]``."""
-        return self._built().bone_start
+        return self._state.bone_start
 
     @property
     def parents(self) -> np.ndarray:
         """``(total_bones,)`` int32: the row of each bone's parent, ``-1`` for roots (parents come first)."""
-        self._built()
         return self._parents
 
     @property
     def rotations(self) -> np.ndarray:
         """``(total_bones, 4)`` float32 local rotations (x, y, z, w)."""
-        self._built()
         return self._out[0]
 
     @property
     def translations(self) -> np.ndarray:
         """``(total_bones, 3)`` float32 local translations (metres)."""
-        self._built()
         return self._out[1]
 
     @property
     def scales(self) -> np.ndarray:
         """``(total_bones, 3)`` float32 local scales."""
-        self._built()
         return self._out[2]
 
     @property
     def clip_indices(self) -> np.ndarray:
         """``(N,)`` int64: the clip each instance plays."""
-        return self._built().clip
+        return self._state.clip
 
     @property
     def times(self) -> np.ndarray:
         """``(N,)`` seconds: where each instance is (a read-only view; move instances with :meth:`seek`)."""
-        view = self._built().time.view()
+        view = self._state.time.view()
         view.flags.writeable = False
         return view
 
     @property
     def speeds(self) -> np.ndarray:
         """``(N,)`` playback speeds; writeable (a negative speed plays backwards, by seeks)."""
-        return self._built().speed
+        return self._state.speed
 
     @property
     def loops(self) -> np.ndarray:
         """``(N,)`` bool loop modes (``False``: clamp at the ends); writeable."""
-        return self._built().loop
+        return self._state.loop
 
     @property
     def state_bytes(self) -> int:
         """Bytes of the state of every instance (cursors, decoder places, windows), outputs not counted."""
-        return state_bytes(self._built())
+        return state_bytes(self._state)
 
     @property
     def stream_bits_read(self) -> int:
         """Bits of clip stream every cursor has read so far (segment records and keys): the clip data touched."""
-        return int(self._built().bits_used.sum())
-
-    def _range(self, start: int, stop: int | None) -> tuple[int, int]:
-        n = self.num_instances
-        stop = n if stop is None else stop
-        if not 0 <= start <= stop <= n:
-            raise IndexError(f"instance range {start}..{stop} outside 0..{n}")
-        return start, stop
+        return int(self._state.bits_used.sum())
 
     def advance(self, dt: float, start: int = 0, stop: int | None = None) -> None:
         """Move instances ``start .. stop-1`` by ``dt`` seconds times their speeds and write their poses.
         Disjoint ranges may run on different threads at once (the kernel releases the GIL)."""
-        st = self._built()
-        start, stop = self._range(start, stop)
-        err, i = advance_range(self._tables, st, float(dt), start, stop, self._out, rest=False)
-        if err:
-            raise_for(err, self.clips[self._clip[i]], i)
+        self._job.advance(dt, start, stop)
 
     def seek(self, i: int, t: float) -> None:
         """Put instance ``i`` at ``t`` seconds (wrapped or clamped by its loop mode) and write its pose."""
@@ -179,14 +199,33 @@ class BatchPlayer:
 
     def seek_many(self, times: np.ndarray, start: int = 0, stop: int | None = None) -> None:
         """Put instances ``start .. stop-1`` at ``times (stop - start,)`` seconds and write their poses."""
-        st = self._built()
-        start, stop = self._range(start, stop)
-        times = np.ascontiguousarray(times, dtype=np.float64)
-        if times.shape != (stop - start,):
-            raise ValueError(f"times: expected shape ({stop - start},), got {times.shape}")
-        err, i = seek_range(self._tables, st, times, start, stop, self._out, rest=False)
-        if err:
-            raise_for(err, self.clips[self._clip[i]], i)
+        self._job.seek(np.ascontiguousarray(times, dtype=np.float64), start, stop)
+
+
+def _outputs(bones: int) -> Pose:
+    return np.zeros((bones, 4), np.float32), np.zeros((bones, 3), np.float32), np.zeros((bones, 3), np.float32)
+
+
+def _grown(state: CursorState, out: Pose, parents: np.ndarray, used: dict, need: dict):
+    """Buffers with room for twice ``need`` (instances ``"n"``, instance tracks ``"t"``, bones ``"b"``), holding
+    the ``used`` rows of ``state``, ``out`` and ``parents``."""
+    room = {x: max(2 * need[x], 16) for x in need}
+    rows = {**dict.fromkeys(_PER_INSTANCE, ("n", 0)), **dict.fromkeys(_OFFSETS, ("n", 1)),
+            **dict.fromkeys(_PER_WINDOW_ROW, ("t", WINDOW))}  # fmt: skip
+    arrays = []
+    for name, a in zip(CursorState._fields, state, strict=True):
+        axis, extra = rows.get(name, ("t", 0))
+        size = room[axis] * extra if extra == WINDOW else room[axis] + extra
+        keep = used[axis] * extra if extra == WINDOW else used[axis] + extra
+        grown = np.zeros((size,) + a.shape[1:], a.dtype)
+        grown[:keep] = a[:keep]
+        arrays.append(grown)
+    grown_out = tuple(np.zeros((room["b"],) + a.shape[1:], a.dtype) for a in out)
+    for g, a in zip(grown_out, out, strict=True):
+        g[: used["b"]] = a[: used["b"]]
+    grown_parents = np.zeros(room["b"], np.int32)
+    grown_parents[: used["b"]] = parents[: used["b"]]
+    return CursorState(*arrays), grown_out, grown_parents
 
 
 def sample_many(clip: CompressedClip, times: np.ndarray, dtype: type = np.float32) -> Pose:
@@ -203,6 +242,6 @@ def sample_many(clip: CompressedClip, times: np.ndarray, dtype: type = np.float3
     if m and b:
         tables = build_tables([clip])
         state = new_state(tables, np.zeros(1, np.int64), [0.0], [1.0], [False])
-        err, _ = sample_times(tables, state, times, tuple(a.reshape(m * b, -1) for a in out))
-        raise_for(err, clip, 0)
+        rows = tuple(a.reshape(m * b, -1) for a in out)
+        PlaybackJob(tables, state, rows, [clip]).validate().sample(times)
     return out

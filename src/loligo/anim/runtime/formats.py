@@ -15,6 +15,9 @@ from numba import njit
 from loligo.math.kernels import dequantize_range, smallest_three_row, unit_remainder
 from loligo.math.quat import quat_mul, quat_normalize
 
+INLINES = ("loligo.math.kernels",)  # modules compiled into this module's cached Numba code
+INLINES_DIGEST = "02c8c876fe320cae"  # loligo.numba_options.sources_digest(INLINES): a test asks for the new value
+
 STEP_CODE_BITS = 16
 STEP_CODE_SCALE = 1024.0
 REFERENCE_BITS = 15  # smallest-three bits per component of a rotation track's reference quaternion

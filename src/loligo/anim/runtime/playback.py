@@ -6,17 +6,9 @@ from __future__ import annotations
 import numpy as np
 
 from loligo.anim.runtime.compressed_clip import CompressedClip
-from loligo.anim.runtime.cursor import (
-    WINDOW,
-    Pose,
-    advance_range,
-    build_tables,
-    new_state,
-    place,
-    raise_for,
-    seek_range,
-    state_bytes,
-)
+from loligo.anim.runtime.cursor import WINDOW, Pose, new_state, state_bytes
+from loligo.anim.runtime.playback_job import PlaybackJob
+from loligo.anim.runtime.tables import build_tables
 
 
 def pose_buffers(num_bones: int, dtype: type = np.float32) -> Pose:
@@ -52,10 +44,11 @@ class Playback:
         num_bones = clip.layout.parents.shape[0]
         out = pose_buffers(num_bones) if out is None else check_buffers(out, num_bones)
         self.rotations, self.translations, self.scales = out
-        self._tables = build_tables([clip])
-        self._state = new_state(self._tables, np.zeros(1, np.int64), [float(time)], [float(speed)], [bool(loop)])
+        tables = build_tables([clip])
+        self._state = new_state(tables, np.zeros(1, np.int64), [float(time)], [float(speed)], [bool(loop)])
+        self._job = PlaybackJob(tables, self._state, out, [clip]).validate()
         self._target = np.array([float(time)])  # the time a seek goes to, reused: no move allocates
-        raise_for(place(self._tables, self._state, 0, 1, self._target, out)[0], clip, 0)
+        self._job.place()
 
     @property
     def time(self) -> float:
@@ -94,15 +87,13 @@ class Playback:
 
     def advance(self, dt: float) -> Pose:
         """Move ``dt`` seconds (times :attr:`speed`; a negative move is a seek) and write the pose."""
-        err, _ = advance_range(self._tables, self._state, float(dt), 0, 1, self.pose())
-        raise_for(err, self.clip, 0)
+        self._job.advance(dt)
         return self.pose()
 
     def seek(self, t: float) -> Pose:
         """Jump to ``t`` seconds (wrapped or clamped as the loop mode says) and write the pose."""
         self._target[0] = t
-        err, _ = seek_range(self._tables, self._state, self._target, 0, 1, self.pose())
-        raise_for(err, self.clip, 0)
+        self._job.seek(self._target)
         return self.pose()
 
 
