@@ -61,6 +61,8 @@ def _scene_row(name: str, handlers: str, threads: int, frames: list, characters:
         "largest_share": float(np.median([f.stats.largest_share for f in frames])),
         "efficiency": float(np.median([f.stats.efficiency for f in frames])),
         "bound": float(np.median([f.parallel_bound(threads) for f in frames])),
+        "largest_job_ms": float(np.median([max(f.stats.job_cpu_seconds, default=0.0) for f in frames]) * 1000),
+        "serial_ms": float(np.median([f.stats.serial_cpu_seconds + f.serial_cpu_seconds for f in frames]) * 1000),
     }  # fmt: skip
 
 
@@ -103,8 +105,9 @@ def run(characters: int = 1000, frames: int = 120, block: int = 20, thread_count
         on_step: Callable[[], None] | None = None) -> dict:  # fmt: skip
     """The whole benchmark as one JSON-ready object: ``build`` rows (events, wall_ms, cpu_ms, islands,
     largest_share), ``scenes`` rows (scene, handlers, threads, frame_ms, events_ms, events, islands,
-    largest_share, efficiency, bound, speedup, steering_samples; ``bound`` is the speed-up the thread count
-    could give on free cores, from CPU times), ``meets_target`` (10 000 events built under ``TARGET_BUILD_MS`` of CPU
+    largest_share, efficiency, bound, largest_job_ms, serial_ms, speedup, steering_samples; ``bound`` is the
+    speed-up the thread count could give on free cores, from CPU times; ``largest_job_ms`` the CPU time of the
+    frame's longest island job, ``serial_ms`` that of the serial parts: systems, island build, commands, movement), ``meets_target`` (10 000 events built under ``TARGET_BUILD_MS`` of CPU
     time) and the machine's load average when it started."""
     load = os.getloadavg()[0]
     build = [time_build(n, repeats) for n in build_events]

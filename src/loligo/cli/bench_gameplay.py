@@ -61,11 +61,12 @@ def bench_gameplay(
         title=f"gameplay frame, {characters} characters, medians of {frames} frames ({result['cpu_count']} cores)"
     )
     for name in ("scene", "handlers", "threads", "frame ms", "events ms", "speed-up", "events", "islands",
-                 "largest share", "efficiency", "bound"):  # fmt: skip
+                 "largest share", "largest job ms", "serial ms", "efficiency", "bound"):  # fmt: skip
         scenes.add_column(name, justify="left" if name in ("scene", "handlers") else "right")
     for row in result["scenes"]:
         scenes.add_row(row["scene"], row["handlers"], str(row["threads"]), f"{row['frame_ms']:.3f}",
                        f"{row['events_ms']:.3f}", f"{row['speedup']:.2f}x", f"{row['events']:.0f}",
-                       f"{row['islands']:.0f}", f"{row['largest_share']:.3f}", f"{row['efficiency']:.2f}",
+                       f"{row['islands']:.0f}", f"{row['largest_share']:.3f}", f"{row['largest_job_ms']:.3f}",
+                       f"{row['serial_ms']:.3f}", f"{row['efficiency']:.2f}",
                        f"{row['bound']:.2f}x")  # fmt: skip
     console.print(scenes)

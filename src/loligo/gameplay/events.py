@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -35,7 +36,7 @@ class EventType:
         if unknown:
             raise EventError(f"event type {self.name!r}: commutes names {sorted(unknown)}, not among its slots")
 
-    @property
+    @cached_property
     def joining(self) -> np.ndarray:
         """For each slot, whether its entity joins the event's island."""
         return np.array([s not in self.commutes for s in self.slots], dtype=np.bool_)
