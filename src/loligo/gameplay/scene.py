@@ -56,7 +56,16 @@ def _lcg(seed: float) -> float:
 
 
 @njit(nogil=True, cache=True)
-def on_think(rows, index, payload, out, n, velocity, timer, counter):
+def on_think(
+    rows: np.ndarray,
+    index: np.ndarray,
+    payload: np.ndarray,
+    out: np.ndarray,
+    n: int,
+    velocity: np.ndarray,
+    timer: np.ndarray,
+    counter: np.ndarray,
+) -> int:
     """Steering: score ``samples`` headings by the target, the current heading and noise; walk the best one."""
     for k in range(len(rows)):
         r = rows[k]
@@ -79,7 +88,16 @@ def on_think(rows, index, payload, out, n, velocity, timer, counter):
 
 
 @njit(nogil=True, cache=True)
-def on_respawn(rows, index, payload, out, n, position, active, counter):
+def on_respawn(
+    rows: np.ndarray,
+    index: np.ndarray,
+    payload: np.ndarray,
+    out: np.ndarray,
+    n: int,
+    position: np.ndarray,
+    active: np.ndarray,
+    counter: np.ndarray,
+) -> int:
     for k in range(len(rows)):
         r = rows[k]
         item = index[r, 0]
@@ -94,7 +112,15 @@ def on_respawn(rows, index, payload, out, n, position, active, counter):
 
 
 @njit(nogil=True, cache=True)
-def on_collide(rows, index, payload, out, n, velocity, health):
+def on_collide(
+    rows: np.ndarray,
+    index: np.ndarray,
+    payload: np.ndarray,
+    out: np.ndarray,
+    n: int,
+    velocity: np.ndarray,
+    health: np.ndarray,
+) -> int:
     """Equal masses: the two exchange their velocities along the normal when they approach."""
     for k in range(len(rows)):
         r = rows[k]
@@ -113,7 +139,17 @@ def on_collide(rows, index, payload, out, n, velocity, health):
 
 
 @njit(nogil=True, cache=True)
-def on_pickup(rows, index, payload, out, n, position, inventory, active, timer):
+def on_pickup(
+    rows: np.ndarray,
+    index: np.ndarray,
+    payload: np.ndarray,
+    out: np.ndarray,
+    n: int,
+    position: np.ndarray,
+    inventory: np.ndarray,
+    active: np.ndarray,
+    timer: np.ndarray,
+) -> int:
     for k in range(len(rows)):
         r = rows[k]
         c, item = index[r, 0], index[r, 1]
@@ -128,7 +164,9 @@ def on_pickup(rows, index, payload, out, n, position, inventory, active, timer):
 
 
 @njit(nogil=True, cache=True)
-def on_aura(rows, index, payload, out, n, health):
+def on_aura(
+    rows: np.ndarray, index: np.ndarray, payload: np.ndarray, out: np.ndarray, n: int, health: np.ndarray
+) -> int:
     """The player's aura heals whoever it reaches; the player gains charge through a queued (commuting) add."""
     for k in range(len(rows)):
         r = rows[k]
