@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import base64
 import copy
+import dataclasses
 import json
 import os
 import time
@@ -12,12 +13,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import DATA
 from test_io_acl import TINY
 from test_io_gltf import synthetic
 
+from loligo.anim.clip import Clip
 from loligo.anim.limits import DEFAULT_MAX_BONE_SAMPLES, max_bone_samples, set_max_bone_samples
+from loligo.anim.offline import compress
 from loligo.anim.offline.tracks import levers
+from loligo.anim.runtime import CompressedClip
 from loligo.errors import FormatError
+from loligo.io import load_clip
 from loligo.io.acl import read_acl
 from loligo.io.bvh import read_bvh
 from loligo.io.gltf import _unique_names, read_gltf
@@ -262,3 +268,38 @@ def test_hostile_acl_files_are_one_line_errors(tmp_path: Path, text, fragment: s
         read_acl(path)
     assert time.perf_counter() - start < 10.0
     assert "\n" not in str(info.value) and fragment in str(info.value), str(info.value)
+
+
+# --- .lanim -----------------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def bitsquid_clip() -> CompressedClip:
+    return compress(load_clip(DATA / "bvh" / "pybvh_bvh_test2.bvh"), profile="bitsquid")
+
+
+def test_a_sample_count_only_the_header_states_is_bounded(bitsquid_clip: CompressedClip) -> None:
+    # A pose held still: no track is animated, so no key in the stream vouches for the sample count.
+    clip = load_clip(DATA / "bvh" / "pybvh_bvh_test2.bvh")
+    still = Clip(clip.skeleton, clip.sample_rate, *(np.repeat(a[:1], 2, axis=0) for a in (clip.rotations,
+                 clip.translations, clip.scales)))  # fmt: skip
+    claimed = dataclasses.replace(compress(still), num_samples=2**32 - 1)
+    loaded = CompressedClip.from_bytes(claimed.to_bytes(), "claimed.lanim")
+    start = time.perf_counter()
+    with pytest.raises(FormatError, match=r"claimed.lanim: 4294967295 samples x \d+ bones .* over the limit"):
+        loaded.decompress()
+    assert time.perf_counter() - start < 5.0
+    with pytest.raises(FormatError, match="at most 1e\\+06 Hz"):
+        bitsquid_clip.decompress(rate=1e9)
+    with pytest.raises(FormatError, match="over the limit .*--max-bone-samples"):
+        bitsquid_clip.decompress(rate=1e6)
+
+
+@pytest.mark.parametrize("field", ["bind_rotations", "bind_translations", "bind_scales"])
+@pytest.mark.parametrize("value", [np.nan, np.inf])
+def test_a_non_finite_bind_pose_is_refused(bitsquid_clip: CompressedClip, field: str, value: float) -> None:
+    bad = getattr(bitsquid_clip, field).copy()
+    bad[1, 0] = value
+    data = dataclasses.replace(bitsquid_clip, **{field: bad}).to_bytes()  # a valid CRC over the bad values
+    with pytest.raises(FormatError, match="of bone 1 hold NaN or infinity"):
+        CompressedClip.from_bytes(data, "bad.lanim")

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from loligo.anim.clip import Clip
+from loligo.anim.limits import check_clip_size, check_sample_rate
 from loligo.anim.runtime.bits import padded
 from loligo.anim.runtime.decode import evaluate, evaluate_window
 from loligo.anim.runtime.jumps import JumpFrame, jump_for, parse_jumps
@@ -104,6 +105,9 @@ class CompressedClip:
                                  "bind translations"), (self.bind_scales, 3, "bind scales")):  # fmt: skip
             if arr.shape != (b, width):
                 raise bad(f"{what} have shape {arr.shape}, expected ({b}, {width})")
+            if not np.all(np.isfinite(arr)):
+                bone = int(np.argwhere(~np.isfinite(arr))[0][0])
+                raise bad(f"{what} of bone {bone} hold NaN or infinity: expected finite numbers")
         self._source = source
         if self.layout.parents.shape[0] != b:
             raise bad(f"the track table has {self.layout.parents.shape[0]} bones, the names {b}")
@@ -191,9 +195,12 @@ class CompressedClip:
     def decompress(self, rate: float | None = None) -> Clip:
         """The clip evaluated at ``rate`` Hz (default: the clip's own rate, exactly its sample times)."""
         rate = self.sample_rate if rate is None else float(rate)
-        if not (math.isfinite(rate) and rate > 0):
-            raise FormatError(f"rate must be a positive number of Hz, not {rate}")
-        m = int(math.floor(self.duration * rate + 1e-9)) + 1
+        check_sample_rate(rate, self._where)
+        samples = math.floor(self.duration * rate + 1e-9) + 1
+        # A sample count only the header states (BitSquid tracks carry no per-sample bits) or a high --rate
+        # must not decide alone how much memory the decoded clip takes.
+        check_clip_size(samples, len(self.bone_names), self._where)
+        m = int(samples)
         xs = np.arange(m) * (self.sample_rate / rate)
         state = self.decode_keys()
         rot, tr, sc = evaluate(self.layout, state.key_time, state.key_fields, xs)
