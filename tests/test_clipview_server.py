@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+import re
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -215,3 +217,26 @@ def test_the_command_rejects_bad_input_in_one_line(tmp_path: Path) -> None:
     assert empty.returncode == 2 and "no clip files" in empty.stderr and "Traceback" not in empty.stderr
     wrong = _view(str(BVH), "--compare", str(BVH))
     assert wrong.returncode == 2 and ".lanim" in wrong.stderr and "Traceback" not in wrong.stderr
+
+
+def test_the_command_prints_its_url_serves_the_clip_and_stops_on_ctrl_c() -> None:
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "loligo", "view", str(BVH), "--no-browser"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        line = proc.stdout.readline()
+        found = re.fullmatch(r"clip viewer on http://127\.0\.0\.1:(\d+)/ \(Ctrl-C to stop\)\n", line)
+        assert found, line
+        port = int(found.group(1))
+        meta = json.loads(_request(port, "/api/meta?clip=0", f"127.0.0.1:{port}")[1])
+        assert meta["file"] == BVH.name and meta["candidate"] is None
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+        assert proc.returncode == 0 and "Traceback" not in err
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(10)
