@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo test lint clean vendor-three
+.PHONY: demo test lint clean vendor-three gl-packages
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -18,15 +18,21 @@ $(VENV)/.installed-dev: pyproject.toml | $(BIN)/python
 	$(BIN)/pip install --quiet -e '.[dev]'
 	touch $(VENV)/.installed-runtime $@
 
-demo: $(VENV)/.installed-runtime
-	$(BIN)/loligo demo
+# The renderer draws headless with Mesa's llvmpipe through EGL (CI and servers have no GPU or display).
+GL_PACKAGES := libegl1 libgl1 libgl1-mesa-dri libegl-mesa0 libgbm1
+gl-packages:
+	@dpkg -s $(GL_PACKAGES) >/dev/null 2>&1 || (apt-get -o DPkg::Lock::Timeout=900 update && \
+		DEBIAN_FRONTEND=noninteractive apt-get -o DPkg::Lock::Timeout=900 install -y $(GL_PACKAGES))
+
+demo: $(VENV)/.installed-runtime gl-packages
+	$(BIN)/loligo demo --render crowd.png
 
 lint: $(VENV)/.installed-dev
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
 # The profiler viewer's end-to-end test drives Debian's headless chromium (CI runs as root).
-test: lint
+test: lint gl-packages
 	command -v chromium >/dev/null || (apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium)
 	$(BIN)/python -m pytest -n 2
 

@@ -22,6 +22,7 @@ from loligo.engine.crowd import run_crowd
 from loligo.errors import LoligoError
 from loligo.gameplay.crowd_demo import GameplayDemo, GameplayHandlers
 from loligo.gameplay.crowd_demo import table_rows as gameplay_rows
+from loligo.render import crowd_video
 
 
 def _shipped_clips(progress: Progress, compressed_now: set[str] | None = None) -> list[CompressedClip]:
@@ -78,10 +79,17 @@ def demo(
     gameplay_handlers: GameplayHandlers = typer.Option(
         "numba", "--gameplay-handlers", help="Language of the gameplay event handlers."
     ),
+    render: Path | None = typer.Option(None, "--render", help="Also draw the last frame (OpenGL) into this .png."),
+    video: Path | None = typer.Option(None, "--video", help="Also draw every frame into this .mp4 or .gif (30 fps)."),
+    size: str = typer.Option("640x360", "--size", help="Pixels of --render and --video, WIDTHxHEIGHT."),
 ) -> None:
-    """Animate a crowd (animation player, then scene graph, in parallel jobs) and print its frame times."""
+    """Animate a crowd (animation player, then scene graph, in parallel jobs) and print its frame times;
+    --render/--video then draw the same crowd (render jobs: gather, merge-n-sort, display lists, submit)."""
     if profile and not profile.resolve().parent.is_dir():
         raise LoligoError(f"{profile}: cannot write: the folder does not exist")  # before the run, not after
+    pictures = [p for p in (render, video) if p]
+    pixels = crowd_video.check_outputs(pictures, size)
+    written: list[Path] = []
     # Ctrl-C ends the run after the current frame: the table and the trace still cover every frame run.
     stop = threading.Event()
     previous = signal.signal(signal.SIGINT, lambda *_: stop.set())
@@ -98,10 +106,15 @@ def demo(
                     clips, characters, frames or None, threads, dt, seed, fps or None, stop=stop,
                     on_frame=lambda _times: progress.advance(task), systems=game and game.attach,
                 )  # fmt: skip
+                if pictures:
+                    written = crowd_video.record_with_progress(progress, clips, pictures, characters, result.frames,
+                                                               threads, dt, seed, pixels)  # fmt: skip
     finally:
         signal.signal(signal.SIGINT, previous)
     summary = {**result.summary(), **(game.summary() if game else {})}
     if as_json:
+        for path in written:
+            typer.echo(f"wrote {path}", err=True)  # stdout stays one JSON object
         typer.echo(json.dumps(summary))
         return
     console = wide_console()
@@ -126,6 +139,8 @@ def demo(
     console.print(table)
     if profile:
         typer.echo(f"wrote {profile}")
+    for path in written:
+        typer.echo(f"wrote {path}")
 
 
 @bench_app.command("crowd")

@@ -48,6 +48,7 @@ def _register() -> None:
         demo,
         library,
         profile,
+        render,
         run,
         view,
     )

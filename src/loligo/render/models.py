@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from loligo.anim.skeleton import Skeleton
+from loligo.errors import FormatError
+from loligo.io.gltf_mesh import SkinnedMesh
 from loligo.math.transform import compose_matrices, forward_kinematics
 
 BOX_MESH, GROUND_MESH = 0, 1
@@ -149,3 +151,22 @@ def _segment_box(t: np.ndarray, length: float, width: float) -> np.ndarray:
     m = np.zeros((3, 4))
     m[:, 0], m[:, 1], m[:, 2], m[:, 3] = x * length, y * width, z * width, t / 2.0
     return m
+
+
+def skinned_model(
+    mesh: SkinnedMesh, skeleton: Skeleton, mesh_id: int, material: int = MATERIAL_IDS["character"]
+) -> tuple[Model, Geometry]:
+    """The model of a glTF skinned mesh on the bones of ``skeleton`` (its joints found by name) and its geometry
+    (to upload as ``mesh_id``)."""
+    missing = [n for n in mesh.joint_names if n not in skeleton.names]
+    if missing:
+        raise FormatError(f"the skin's joint {missing[0]!r} is not a bone of the animation's skeleton")
+    joint_bones = np.array([skeleton.index(n) for n in mesh.joint_names], np.int32)
+    # The mesh's space is not the skeleton's (ancestors of the joints may turn it): twice its own extent bounds
+    # it around any bone of it.
+    radius = 2.0 * float(np.linalg.norm(mesh.positions - mesh.positions.mean(axis=0), axis=1).max()) + 0.2
+    model = Model(mesh_id, material, np.eye(3, 4, dtype=np.float32)[None], np.zeros(1, np.int32), radius,
+                  centre_bone(skeleton),
+                  skinned=True, joint_bones=joint_bones, inverse_binds=mesh.inverse_binds[:, :3, :].astype(np.float32))  # fmt: skip
+    geometry = Geometry(mesh.positions, mesh.normals, mesh.joints, mesh.weights, mesh.indices)
+    return model, geometry
