@@ -74,8 +74,11 @@ def test_a_crowd_frame_differs_from_the_background_where_the_characters_stand() 
         with Renderer(empty, "gl", SIZE, camera, world.jobs) as renderer:
             ground = renderer.render_frame().astype(int)
     changed = np.abs(crowd - ground).max(axis=-1) > 12
-    for x, y in camera.to_pixels(pelvis, *SIZE).round().astype(int):
-        assert changed[max(0, y - 3) : y + 4, max(0, x - 3) : x + 4].any(), (x, y)
+    pixels = camera.to_pixels(pelvis, *SIZE).round().astype(int)
+    seen = [(x, y) for x, y in pixels if 3 <= x < SIZE[0] - 3 and 3 <= y < SIZE[1] - 3]
+    assert len(seen) >= len(pixels) / 2
+    for x, y in seen:
+        assert changed[y - 3 : y + 4, x - 3 : x + 4].any(), (x, y)
     assert 0.01 < changed.mean() < 0.5
 
 
@@ -109,7 +112,10 @@ def test_videos_of_a_clip_and_the_crowd(tmp_path: Path) -> None:
     reader = imageio_ffmpeg.read_frames(str(mp4))
     meta = next(reader)
     assert tuple(meta["size"]) == (160, 90) and sum(1 for _ in reader) == 6
-    assert np.asarray(Image.open(png)).shape == (90, 160, 3)
+    picture = np.asarray(Image.open(png)).astype(int)
+    assert picture.shape == (90, 160, 3)
+    colourful = np.ptp(picture, axis=-1) > 60  # the characters' clothes; the sky and the ground are greyish
+    assert colourful.mean() > 0.005
     assert sorted(p.name for p in tmp_path.iterdir()) == ["crowd.mp4", "crowd.png", "fox.gif"]  # no part files
 
 

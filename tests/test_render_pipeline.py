@@ -22,8 +22,10 @@ from loligo.render import (
     RenderContext,
     Renderer,
     build_display_list,
+    framing,
     merge_sort,
 )
+from loligo.render.context import BONE, INSTANCE_FLOATS
 
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 
@@ -78,7 +80,9 @@ def test_the_parallel_display_list_equals_the_serial_one(
     # What the serial list says: every instance row of every draw, in stream order.
     draws = stream[stream["kind"] == DRAW]
     rows = [ctxs[d["context"]].instances[d["first"] : d["first"] + d["count"]] for d in draws]
-    assert np.array_equal(serial.instances, np.concatenate(rows) if rows else np.zeros((0, 16), np.float32))
+    assert np.array_equal(
+        serial.instances, np.concatenate(rows) if rows else np.zeros((0, INSTANCE_FLOATS), np.float32)
+    )
     ops = serial.ops
     assert ops["count"][ops["kind"] == DRAW].sum() == len(serial.instances)
     assert np.count_nonzero(ops["kind"] == STATE) == np.count_nonzero(stream["kind"] == STATE)
@@ -107,12 +111,13 @@ def crowd() -> World:
 def test_a_crowd_frame_through_the_null_back_end(crowd: World) -> None:
     recorder = Recorder()
     recorder.enable()
-    with Renderer(crowd, "null", size=(320, 180), recorder=recorder) as renderer:
+    overview = framing(np.array([0.0, 0.8, 0.0]), 25.0, 320 / 180)  # the crowd is 21 m wide
+    with Renderer(crowd, "null", size=(320, 180), camera=overview, recorder=recorder) as renderer:
         crowd.frame(1 / 60)
         assert renderer.render_frame() is None
         display = renderer.backend.submitted[-1]
     assert display is renderer.last
-    # Every unit seen by the framing camera: each drew its clip's boxes (state, ground, then the characters).
+    # Every unit seen by the camera: each drew its clip's boxes (state, ground, then the characters).
     shapes = sum(len(renderer.scene.models[m].shapes) for m in renderer.scene.unit_model)
     assert len(display.instances) == shapes + 1
     assert display.ops["kind"][0] == STATE and display.draws >= 2
@@ -129,7 +134,7 @@ def test_units_outside_the_frustum_are_culled(crowd: World) -> None:
     with Renderer(crowd, "null", size=(100, 100), camera=camera) as renderer:
         renderer.render_frame()
         display = renderer.last
-    drawn = set(np.asarray(display.instances[1:, 15], np.int64).tolist())
+    drawn = set(np.asarray(display.instances[1:, BONE], np.int64).tolist())
     drawn_units = set(np.searchsorted(crowd.player.bone_offsets, sorted(drawn), side="right") - 1)
     planes = camera.frustum_planes()
     centres = crowd.scene_graph.world[renderer.unit_centre, :, 3]  # each unit's pelvis

@@ -5,9 +5,10 @@ A context holds three growing arrays and never a Python object per command:
 - ``commands`` (``COMMAND``): a 64-bit sort key, a kind (``DRAW`` or ``STATE``) and the payload: for a draw
   the mesh, the material and a range ``first .. first + count`` of the context's instance rows; for a state
   command the row of its state record.
-- ``instances`` (``float32 (n, INSTANCE_FLOATS)``): per instance a 3x4 object matrix (row-major), an RGB
-  colour and the bone row its skinning reads (as a float: exact below 2**24; negative ``-1 - row`` for a row of
-  the skin palette instead of the scene graph's world matrices).
+- ``instances`` (``float32 (n, INSTANCE_FLOATS)``): per instance its shape (a row of the frame's shape table:
+  the 3x4 object matrix of a bone box, say), the bone row its skinning reads (negative ``-1 - row`` for a row of
+  the skin palette instead of the scene graph's world matrices) and its colour packed as ``r << 16 | g << 8 |
+  b`` (8 bits each). Integers as float32 are exact below 2**24; 16 bytes an instance keep the copies small.
 - ``states`` (``STATE``): render target, viewport, clear colour and flags, camera constants.
 
 Appending many draws is one call with arrays; each append is a slice assignment.
@@ -46,7 +47,8 @@ STATE_RECORD = np.dtype(
 )
 CLEAR_COLOR, CLEAR_DEPTH = 1, 2
 
-INSTANCE_FLOATS = 16  # 12 matrix, 3 colour, 1 bone row: four RGBA texels on the GPU
+INSTANCE_FLOATS = 4  # shape row, bone row, packed colour, unused: one RGBA texel on the GPU
+SHAPE, BONE, COLOR = range(3)  # the columns of an instance row
 
 
 class RenderContext:

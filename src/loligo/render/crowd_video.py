@@ -49,33 +49,35 @@ def record_crowd(
     """Run ``frames`` frames of the crowd of :func:`loligo.engine.crowd.populate` and write ``outputs``: a
     ``.png`` gets the last frame, a ``.gif``/``.mp4`` every frame at ``fps``. Frames that no video needs are
     not rendered. ``on_frame`` is called after each frame."""
-    frames = max(1, frames)
-    with (
-        World(clips, threads, recorder=recorder) as world,
-        Renderer(world, backend, size, recorder=recorder) as renderer,
-    ):
+    with World(clips, threads, recorder=recorder) as world:
         populate(world, characters, seed)
-        writers = [FrameWriter(path, size, fps) for path in outputs]
-        try:
-            every = any(w.kind != ".png" for w in writers)
-            took, front = [], []
-            for i in range(frames):
-                began = perf_counter()
-                world.frame(dt)
-                if every or i == frames - 1:
-                    image = renderer.render_frame()
-                    took.append(perf_counter() - began)
-                    front.append(renderer.times.front_end)
-                    for w in writers:
-                        if w.kind != ".png" or i == frames - 1:
-                            w.write(image)
-                if on_frame:
-                    on_frame()
-            files = [w.close() for w in writers]
-        except BaseException:
-            for w in writers:
-                w.discard()
-            raise
+        with Renderer(world, backend, size, recorder=recorder) as renderer:
+            return _record(world, renderer, outputs, max(1, frames), dt, size, fps, on_frame)
+
+
+def _record(world: World, renderer: Renderer, outputs: Sequence[Path], frames: int, dt: float,
+            size: tuple[int, int], fps: float, on_frame: Callable[[], None] | None) -> Recording:  # fmt: skip
+    writers = [FrameWriter(path, size, fps) for path in outputs]
+    try:
+        every = any(w.kind != ".png" for w in writers)
+        took, front = [], []
+        for i in range(frames):
+            began = perf_counter()
+            world.frame(dt)
+            if every or i == frames - 1:
+                image = renderer.render_frame()
+                took.append(perf_counter() - began)
+                front.append(renderer.times.front_end)
+                for w in writers:
+                    if w.kind != ".png" or i == frames - 1:
+                        w.write(image)
+            if on_frame:
+                on_frame()
+        files = [w.close() for w in writers]
+    except BaseException:
+        for w in writers:
+            w.discard()
+        raise
     return Recording(files, np.array(took), np.array(front))
 
 

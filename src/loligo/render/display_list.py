@@ -28,14 +28,16 @@ OP = np.dtype(
 @dataclass
 class DisplayList:
     """What a back-end submits: ``ops`` (``OP``: a state change, or an instanced draw of instance rows
-    ``first .. first + count`` of ``instances``), the ``states`` they name, and the frame's skinning matrices:
-    ``bones`` (the scene graph's world matrices) and ``skin`` (the skin palette), both ``(n, 3, 4)`` float32."""
+    ``first .. first + count`` of ``instances``), the ``states`` they name, and the frame's matrices, all
+    ``(n, 3, 4)`` float32: ``bones`` (the scene graph's world matrices), ``skin`` (the skin palette) and
+    ``shapes`` (the object matrices the instances name)."""
 
     ops: np.ndarray
     instances: np.ndarray
     states: np.ndarray
     bones: np.ndarray = field(default_factory=lambda: np.zeros((0, 3, 4), np.float32))
     skin: np.ndarray = field(default_factory=lambda: np.zeros((0, 3, 4), np.float32))
+    shapes: np.ndarray = field(default_factory=lambda: np.zeros((0, 3, 4), np.float32))
 
     @property
     def draws(self) -> int:
@@ -60,7 +62,8 @@ def pack_instances(
         if cmd_context[c] == context:
             first, out = cmd_first[c], offsets[c]
             for i in range(cmd_count[c]):
-                packed[out + i, :] = source[first + i, :]
+                for k in range(INSTANCE_FLOATS):  # scalar copies: a row slice per instance costs more
+                    packed[out + i, k] = source[first + i, k]
 
 
 @njit(nogil=True, cache=True)

@@ -90,21 +90,19 @@ def cull_units(
 @njit(nogil=True, cache=True)
 def fill_instances(
     visible: np.ndarray, unit_model: np.ndarray, unit_offsets: np.ndarray, unit_skin: np.ndarray,
-    unit_color: np.ndarray, skinned: np.ndarray, shape_start: np.ndarray, shape_bones: np.ndarray,
-    shapes: np.ndarray, out: np.ndarray,
+    unit_color: np.ndarray, skinned: np.ndarray, shape_start: np.ndarray, shape_bones: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
-    """Instance rows of the ``visible`` units, unit after unit, shape after shape: object matrix, colour and
-    the bone row (scene graph row, or ``-1 - row`` of the skin palette for a skinned model)."""
+    """Instance rows of the ``visible`` units, unit after unit, shape after shape: shape row, bone row (scene
+    graph row, or ``-1 - row`` of the skin palette for a skinned model) and the unit's packed colour."""
     row = 0
     for v in range(len(visible)):
         u = visible[v]
         m = unit_model[u]
         for s in range(shape_start[m], shape_start[m + 1]):
-            for r in range(3):
-                for c in range(4):
-                    out[row, 4 * r + c] = shapes[s, r, c]
-            out[row, 12], out[row, 13], out[row, 14] = unit_color[u, 0], unit_color[u, 1], unit_color[u, 2]
-            out[row, 15] = -1.0 - (unit_skin[u] + shape_bones[s]) if skinned[m] else unit_offsets[u] + shape_bones[s]
+            out[row, 0] = s
+            out[row, 1] = -1.0 - (unit_skin[u] + shape_bones[s]) if skinned[m] else unit_offsets[u] + shape_bones[s]
+            out[row, 2] = unit_color[u]
+            out[row, 3] = 0.0
             row += 1
 
 
@@ -130,6 +128,12 @@ def skin_palette(
                 out[r, 3] += w[r, 3]
 
 
+def pack_colors(rgb: np.ndarray) -> np.ndarray:
+    """Colours ``(n, 3)`` in 0..1 as the float32 instance column ``r << 16 | g << 8 | b`` (8 bits each)."""
+    q = np.clip(np.rint(np.asarray(rgb, np.float64) * 255.0), 0, 255).astype(np.int64)
+    return ((q[:, 0] << 16) | (q[:, 1] << 8) | q[:, 2]).astype(np.float32)
+
+
 @dataclass
 class GatherInput:
     """What every gather job of a frame reads: this frame's world matrices, the units and their models."""
@@ -138,7 +142,7 @@ class GatherInput:
     unit_offsets: np.ndarray
     unit_model: np.ndarray
     unit_skin: np.ndarray
-    unit_color: np.ndarray
+    unit_color: np.ndarray  # (units,) packed colours (``pack_colors``)
     unit_centre: np.ndarray  # (units,) bone row of each unit's bounding sphere centre
     unit_radius: np.ndarray
     table: ModelTable
@@ -159,7 +163,7 @@ def gather(job: GatherInput, context: RenderContext, lo: int, hi: int, viewport:
     counts = t.shape_start[models + 1] - t.shape_start[models]
     rows = context.reserve_instances(int(counts.sum()))
     fill_instances(visible, job.unit_model, job.unit_offsets, job.unit_skin, job.unit_color, t.skinned,
-                   t.shape_start, t.shape_bones, t.shapes, rows)  # fmt: skip
+                   t.shape_start, t.shape_bones, rows)  # fmt: skip
     if t.skinned[models].any():
         skin_palette(job.world, visible, job.unit_model, job.unit_offsets, job.unit_skin, t.skinned, t.joint_start,
                      t.joint_bones, t.inverse_binds, job.skin)  # fmt: skip

@@ -25,7 +25,7 @@ from loligo.render.backends import Backend, make_backend
 from loligo.render.camera import Camera, framing
 from loligo.render.context import CLEAR_COLOR, CLEAR_DEPTH, STATE_RECORD, RenderContext
 from loligo.render.display_list import DisplayList, build_display_list
-from loligo.render.gather import GatherInput, ModelTable, gather
+from loligo.render.gather import GatherInput, ModelTable, gather, pack_colors
 from loligo.render.merge_sort import merge_sort
 from loligo.render.models import (
     BOX_MESH,
@@ -42,6 +42,8 @@ from loligo.render.sort_key import DEFAULT_LAYOUT, SortKeyLayout
 PASSES = ("Renderer::gather", "Renderer::merge_sort", "Renderer::build_display_lists", "Renderer::submit")
 BACKGROUND = (0.62, 0.70, 0.78, 1.0)
 LIGHT = (0.45, 0.8, 0.35)
+GROUND = (0.30, 0.30, 0.27)  # linear RGB
+CROWD_FRAMING = 0.35  # of a crowd's half width: what the default camera keeps in view at its centre
 
 
 @dataclass
@@ -70,7 +72,8 @@ class Scene:
 
 def unit_colors(n: int) -> np.ndarray:
     """``n`` distinct clothing colours ``(n, 3)`` (hues a golden-ratio step apart), in linear RGB."""
-    return np.array([colorsys.hsv_to_rgb((i * 0.618034) % 1.0, 0.55, 0.85) for i in range(n)], np.float32) ** 2.2
+    hues = [colorsys.hsv_to_rgb((i * 0.618034) % 1.0, 0.55, 0.85) for i in range(n)]
+    return np.array(hues, np.float32).reshape(n, 3) ** 2.2
 
 
 @dataclass
@@ -128,6 +131,8 @@ class Renderer:
         self.unit_skin = np.concatenate([[0], np.cumsum(joints)[:-1]]).astype(np.int64)
         self.skin = np.zeros((int(joints.sum()), 3, 4), np.float32)
         self.unit_centre = scene.graph.unit_offsets[:-1] + self.table.centre_bone[scene.unit_model]
+        self.unit_color = pack_colors(scene.unit_color)
+        self.shapes = np.concatenate([self.table.shapes, np.zeros((1, 3, 4), np.float32)])  # the last: the ground
         self.times = RenderTimes()
         self.last: DisplayList | None = None
         self.backend = make_backend(backend, size) if isinstance(backend, str) else backend
@@ -145,15 +150,17 @@ class Renderer:
             self.jobs.close()
 
     def frame_camera(self) -> Camera:
-        """A camera seeing every unit of the current frame (their first bones, with a margin)."""
-        graph = self.scene.graph
-        roots = graph.world[self.unit_centre, :, 3].astype(np.float64)
-        if not len(roots):
-            return framing(np.zeros(3), 2.0, self.size[0] / self.size[1])
-        lo, hi = roots.min(axis=0), roots.max(axis=0)
+        """A camera over the units of the current frame: one or a few seen whole; a large crowd seen from
+        above its near edge, filling the picture and fading into the fog (the far units are culled by the
+        frustum's sides)."""
+        centres = self.scene.graph.world[self.unit_centre, :, 3].astype(np.float64)
+        lo, hi = (centres.min(axis=0), centres.max(axis=0)) if len(centres) else (np.zeros(3), np.zeros(3))
         centre = (lo + hi) / 2.0
         centre[1] = 0.8
-        return framing(centre, float(np.linalg.norm(hi - lo)) / 2.0 + 1.2, self.size[0] / self.size[1])
+        half = float(np.max(hi - lo)) / 2.0
+        camera = framing(centre, CROWD_FRAMING * half + 1.8, self.size[0] / self.size[1])
+        camera.far = max(camera.far, float(np.linalg.norm(np.subtract(camera.eye, centre))) + 1.5 * half + 5.0)
+        return camera
 
     def render_frame(self) -> np.ndarray | None:
         """Draw the scene as it is after the last scene graph update; the back-end's image (``(height, width,
@@ -170,7 +177,7 @@ class Renderer:
         t2 = perf_counter()
         with scope(PASSES[2]):
             display = build_display_list(stream, self.contexts, self.jobs, self.build_jobs, scope)
-            display.bones, display.skin = self.scene.graph.world, self.skin
+            display.bones, display.skin, display.shapes = self.scene.graph.world, self.skin, self.shapes
         t3 = perf_counter()
         with scope(PASSES[3]):
             image = self.backend.submit(display)
@@ -187,7 +194,7 @@ class Renderer:
             ctx.reset()
         self._setup(self.contexts[0], cam)
         job = GatherInput(scene.graph.world, scene.graph.unit_offsets, scene.unit_model, self.unit_skin,
-                          scene.unit_color, self.unit_centre, self.table.radius[scene.unit_model], self.table, cam,
+                          self.unit_color, self.unit_centre, self.table.radius[scene.unit_model], self.table, cam,
                           self.layout, self.skin)  # fmt: skip
         units = len(scene.unit_model)
         bounds = np.linspace(0, units, len(self.contexts)).astype(np.int64)
@@ -208,9 +215,9 @@ class Renderer:
         state["light"] = np.asarray(LIGHT) / np.linalg.norm(LIGHT)
         state["fog_distance"] = cam.far
         ctx.state(int(self.layout.pack(viewport=0)), state)
-        ground = ctx.reserve_instances(1)
         extent = 2.0 * cam.far
-        ground[0, :12] = np.array([[extent, 0, 0, cam.target[0]], [0, 1, 0, 0], [0, 0, extent, cam.target[2]]]).ravel()
-        ground[0, 12:15], ground[0, 15] = (0.55, 0.55, 0.52), -1.0  # the ground is not skinned
+        self.shapes[-1] = [[extent, 0, 0, cam.target[0]], [0, 1, 0, 0], [0, 0, extent, cam.target[2]]]
+        ground = ctx.reserve_instances(1)
+        ground[0] = len(self.shapes) - 1, -1.0, pack_colors(np.array([GROUND]))[0], 0.0  # bone row unused
         key = self.layout.pack(viewport=0, layer=self.layout.layer("background"), material=MATERIAL_IDS["ground"])
         ctx.draws(key.reshape(1), GROUND_MESH, MATERIAL_IDS["ground"], np.array([ctx.num_instances - 1]), np.array([1]))

@@ -56,6 +56,10 @@ class SortKeyLayout:
     def bits(self, name: str) -> int:
         return dict(self.fields)[name]
 
+    def shift(self, name: str) -> int:
+        """Where field ``name`` starts: its lowest bit."""
+        return self._shifts[name]
+
     def layer(self, name: str) -> int:
         """The layer field's value of the layer ``name``."""
         return self.layers.index(name)

@@ -15,7 +15,7 @@ from time import perf_counter
 import numpy as np
 
 from loligo.errors import LoligoError
-from loligo.render.backends.shaders import MATRICES_PER_ROW, PROGRAMS
+from loligo.render.backends.shaders import PROGRAMS, ROWS_PER_LINE
 from loligo.render.context import CLEAR_COLOR, CLEAR_DEPTH, DRAW
 from loligo.render.display_list import DisplayList
 from loligo.render.models import MATERIALS, Geometry
@@ -95,9 +95,9 @@ class GLBackend:
             self.counts[mesh] = len(g.indices)
 
     def _upload(self, name: str, rows: np.ndarray, texels: int, unit: int) -> None:
-        """``rows (n, texels * 4)`` float32 as a texture of ``MATRICES_PER_ROW`` rows per texture row."""
+        """``rows (n, texels * 4)`` float32 as a texture of ``ROWS_PER_LINE`` rows per texture row."""
         n = len(rows)
-        width, height = MATRICES_PER_ROW * texels, max(1, -(-n // MATRICES_PER_ROW))
+        width, height = ROWS_PER_LINE * texels, max(1, -(-n // ROWS_PER_LINE))
         tex = self.textures.get(name)
         if tex is None or tex.height < height:
             if tex is not None:
@@ -105,19 +105,20 @@ class GLBackend:
             tex = self.ctx.texture((width, height), 4, dtype="f4")
             tex.filter = (self.mgl.NEAREST, self.mgl.NEAREST)
             self.textures[name] = tex
-        full = n // MATRICES_PER_ROW
+        full = n // ROWS_PER_LINE
         data = np.ascontiguousarray(rows, np.float32)
         if full:  # whole texture rows straight from the caller's array, then the last partial row
-            tex.write(data[: full * MATRICES_PER_ROW], viewport=(0, 0, width, full))
-        if n > full * MATRICES_PER_ROW:
-            tex.write(data[full * MATRICES_PER_ROW :], viewport=(0, full, (n - full * MATRICES_PER_ROW) * texels, 1))
+            tex.write(data[: full * ROWS_PER_LINE], viewport=(0, 0, width, full))
+        if n > full * ROWS_PER_LINE:
+            tex.write(data[full * ROWS_PER_LINE :], viewport=(0, full, (n - full * ROWS_PER_LINE) * texels, 1))
         tex.use(unit)
 
     def submit(self, display: DisplayList) -> np.ndarray:
         ctx, mgl = self.ctx, self.mgl
         self._upload("bones", display.bones.reshape(-1, 12), 3, 0)
         self._upload("skin", display.skin.reshape(-1, 12), 3, 1)
-        self._upload("instances", display.instances, 4, 2)
+        self._upload("instances", display.instances, 1, 2)
+        self._upload("shapes", display.shapes.reshape(-1, 12), 3, 3)
         self.draw_target.use()
         ctx.enable(mgl.DEPTH_TEST | mgl.CULL_FACE)
         current = None
@@ -156,6 +157,7 @@ class GLBackend:
             "u_bones": 0,
             "u_skin": 1,
             "u_instances": 2,
+            "u_shapes": 3,
             "u_eye": tuple(float(v) for v in state["eye"]),
             "u_light": tuple(float(v) for v in state["light"]),
             "u_fog": tuple(float(c) ** 2.2 for c in state["clear"][:3]),  # the background, in linear light

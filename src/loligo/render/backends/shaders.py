@@ -1,20 +1,22 @@
 """GLSL 330 programs of the GL back-end.
 
-Matrices live in float textures, three RGBA texels (the rows of a 3x4 matrix) each, ``MATRICES_PER_ROW`` to a
-texture row: ``u_bones`` the scene graph's world matrices, ``u_skin`` the skin palette. Instances live in
-``u_instances``, four texels each (object matrix rows, then colour and bone row). An instanced draw of range
-``first .. first + count`` sets ``u_first`` and reads instance ``u_first + gl_InstanceID``.
+Matrices live in float textures, three RGBA texels (the rows of a 3x4 matrix) each, ``ROWS_PER_LINE`` to a
+texture row: ``u_bones`` the scene graph's world matrices, ``u_skin`` the skin palette, ``u_shapes`` the object
+matrices of the shapes. Instances live in ``u_instances``, one texel each (shape row, bone row, packed colour).
+An instanced draw of range ``first .. first + count`` sets ``u_first`` and reads instance
+``u_first + gl_InstanceID``.
 """
 
-MATRICES_PER_ROW = 1024
+ROWS_PER_LINE = 1024  # matrices or instances per texture row
 
 _COMMON = f"""
 #version 330
-const int PER_ROW = {MATRICES_PER_ROW};
+const int PER_ROW = {ROWS_PER_LINE};
 uniform mat4 u_view_proj;
 uniform sampler2D u_bones;
 uniform sampler2D u_skin;
 uniform sampler2D u_instances;
+uniform sampler2D u_shapes;
 uniform int u_first;
 
 mat4 fetch_matrix(sampler2D tex, int i) {{
@@ -25,12 +27,11 @@ mat4 fetch_matrix(sampler2D tex, int i) {{
 
 void fetch_instance(out mat4 shape, out vec3 color, out int bone) {{
     int i = u_first + gl_InstanceID;
-    ivec2 at = ivec2((i % PER_ROW) * 4, i / PER_ROW);
-    vec4 r0 = texelFetch(u_instances, at, 0), r1 = texelFetch(u_instances, at + ivec2(1, 0), 0);
-    vec4 r2 = texelFetch(u_instances, at + ivec2(2, 0), 0), extra = texelFetch(u_instances, at + ivec2(3, 0), 0);
-    shape = transpose(mat4(r0, r1, r2, vec4(0.0, 0.0, 0.0, 1.0)));
-    color = extra.rgb;
-    bone = int(extra.a);
+    vec4 instance = texelFetch(u_instances, ivec2(i % PER_ROW, i / PER_ROW), 0);
+    shape = fetch_matrix(u_shapes, int(instance.x));
+    bone = int(instance.y);
+    int rgb = int(instance.z);
+    color = vec3((rgb >> 16) & 255, (rgb >> 8) & 255, rgb & 255) / 255.0;
 }}
 """
 
