@@ -172,3 +172,24 @@ end
     with game_loop(tmp_path / "game.lua") as loop:  # headless: the calls do nothing
         loop.run(2)
         assert loop.game.env.draws == 0
+
+
+def test_profiler_scopes_and_counters_from_a_script_reach_the_trace(tmp_path: Path) -> None:
+    from loligo import profiler
+    from loligo.profiler.chrome_trace import load_chrome_trace
+
+    (tmp_path / "game.lua").write_text("""
+function update(dt)
+  Profiler.begin_scope("ai")
+  Profiler.counter("thinkers", 42)
+  Profiler.end_scope()
+  Profiler.begin_scope("left open")  -- closed by the loop at the frame's end
+end
+""")
+    trace = tmp_path / "trace.json"
+    with profiler.session(trace_path=trace), game_loop(tmp_path / "game.lua") as loop:
+        loop.run(3)
+    events = load_chrome_trace(trace)
+    scopes = [e["name"] for e in events if e["ph"] == "X"]
+    assert scopes.count("ai") == 3 and scopes.count("left open") == 3 and scopes.count("Script::update") == 3
+    assert [e["args"] for e in events if e["ph"] == "C" and e["name"] == "thinkers"][0] == {"value": 42.0}
