@@ -50,8 +50,37 @@ class BatchPlayer:
         cls, clips: Sequence[CompressedClip], clip_indices: Sequence[int] | np.ndarray, *,
         times: float | np.ndarray = 0.0, speeds: float | np.ndarray = 1.0, loops: bool | np.ndarray = True,
     ) -> BatchPlayer:  # fmt: skip
-        """A player of instances of ``clips[clip_indices[i]]`` at ``times[i]`` s, ``speeds[i]``, ``loops[i]``
-        (each one value for all, or one per instance), every instance placed."""
+        """A player of instances of ``clips``, every instance placed.
+
+        Parameters
+        ----------
+        clips : sequence of CompressedClip
+            The distinct clips the instances play.
+        clip_indices : (N,) int
+            Instance ``i`` plays ``clips[clip_indices[i]]``.
+        times, speeds : float or (N,) float
+            Start time in seconds and playback speed, one for all or one per instance.
+        loops : bool or (N,) bool
+            Loop (wrap the time) or clamp at the ends.
+
+        Returns
+        -------
+        BatchPlayer
+            Its ``rotations (total_bones, 4)``, ``translations`` and ``scales (total_bones, 3)`` hold the pose.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from loligo import Clip, Skeleton, compress
+        >>> t = np.linspace(0.0, 1.0, 31)[:, None]
+        >>> rot = np.concatenate((np.zeros((31, 2, 2)), np.sin(t / 2)[..., None].repeat(2, 1),
+        ...                       np.cos(t / 2)[..., None].repeat(2, 1)), axis=-1)
+        >>> clip = Clip(Skeleton(["hips", "spine"], [-1, 0]), 30.0, rot, np.zeros((31, 2, 3)))
+        >>> player = BatchPlayer.build([compress(clip)], [0, 0, 0], times=[0.0, 0.25, 0.5])
+        >>> player.advance(1 / 60)
+        >>> player.rotations.shape, player.bone_offsets.tolist()
+        ((6, 4), [0, 2, 4, 6])
+        """
         player = cls(clips)
         clip = np.asarray(clip_indices, dtype=np.int64).reshape(-1)
         n = clip.shape[0]
@@ -229,8 +258,37 @@ def _grown(state: CursorState, out: Pose, parents: np.ndarray, used: dict, need:
 
 
 def sample_many(clip: CompressedClip, times: np.ndarray, dtype: type = np.float32) -> Pose:
-    """Local poses of ``clip`` at ``times (M,)`` seconds (clamped to the clip): ``(M, B, 4)``, ``(M, B, 3)``,
-    ``(M, B, 3)`` of ``dtype`` (float32 or float64), equal to :meth:`CompressedClip.sample` at each time."""
+    """Local poses of ``clip`` at many times, equal to :meth:`CompressedClip.sample` at each time.
+
+    Parameters
+    ----------
+    clip : CompressedClip
+        The clip (``B`` bones).
+    times : (M,) float
+        Seconds, clamped to the clip; any order (one cursor walks through them sorted).
+    dtype : float32 or float64
+        The type of the poses.
+
+    Returns
+    -------
+    rotations : (M, B, 4) dtype
+        Unit quaternions x, y, z, w.
+    translations, scales : (M, B, 3) dtype
+        Metres, and scale factors.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from loligo import Clip, Skeleton, compress
+    >>> t = np.linspace(0.0, 1.0, 31)[:, None]
+    >>> rot = np.concatenate((np.zeros((31, 1, 2)), np.sin(t / 2)[..., None], np.cos(t / 2)[..., None]), axis=-1)
+    >>> clip = compress(Clip(Skeleton(["root"], [-1]), 30.0, rot, np.zeros((31, 1, 3))))
+    >>> rotations, translations, scales = sample_many(clip, np.array([1.0, 0.0]), dtype=np.float64)
+    >>> rotations.shape, translations.shape
+    ((2, 1, 4), (2, 1, 3))
+    >>> bool(np.allclose(rotations[1, 0], [0.0, 0.0, 0.0, 1.0], atol=1e-3))  # within the error bound
+    True
+    """
     times = np.ascontiguousarray(times, dtype=np.float64)
     if times.ndim != 1:
         raise ValueError(f"times: expected a 1-D array, got shape {times.shape}")
