@@ -25,7 +25,7 @@ from loligo.render import (
     framing,
     merge_sort,
 )
-from loligo.render.context import BONE, INSTANCE_FLOATS
+from loligo.render.context import BONE, COMMAND, INSTANCE_FLOATS
 
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 
@@ -64,7 +64,8 @@ def test_merge_equals_a_stable_sort_of_the_concatenation(jobs: JobSystem, ctxs: 
     expected = everything[np.argsort(everything["key"], kind="stable")]
     for system in (None, jobs):
         merged = merge_sort(ctxs, system)
-        assert merged.tobytes() == expected.tobytes()
+        for name in COMMAND.names:  # field by field: the aligned record's padding bytes are not data
+            assert np.array_equal(merged[name], expected[name]), name
 
 
 @SETTINGS

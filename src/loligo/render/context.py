@@ -30,7 +30,8 @@ COMMAND = np.dtype(
         ("state", "<i4"),
         ("first", "<i4"),
         ("count", "<i4"),
-    ]
+    ],
+    align=True,  # kernels write the columns in place: Numba needs them aligned
 )
 
 STATE_RECORD = np.dtype(
@@ -84,6 +85,20 @@ class RenderContext:
         first = self.num_instances
         self.num_instances += n
         return self._instances[first : first + n]
+
+    def open_draws(self, commands: int, instances: int) -> tuple[np.ndarray, np.ndarray]:
+        """Room for up to ``commands`` draws and ``instances`` instance rows, for a kernel to fill; then
+        :meth:`close_draws` keeps the first ones it wrote."""
+        self._commands = _grown(self._commands, self.num_commands + commands)
+        self._instances = _grown(self._instances, self.num_instances + instances)
+        cmd = self._commands[self.num_commands : self.num_commands + commands]
+        cmd["kind"], cmd["context"], cmd["state"] = DRAW, self.index, -1
+        return cmd, self._instances[self.num_instances : self.num_instances + instances]
+
+    def close_draws(self, commands: int, instances: int) -> None:
+        """Keep the first ``commands`` draws and ``instances`` rows of the room :meth:`open_draws` gave."""
+        self.num_commands += commands
+        self.num_instances += instances
 
     def draws(
         self, keys: np.ndarray, mesh: np.ndarray | int, material: np.ndarray | int, first: np.ndarray, count: np.ndarray

@@ -17,7 +17,7 @@ from numba import njit
 from loligo.render.camera import Camera
 from loligo.render.context import RenderContext
 from loligo.render.models import MATERIALS, Model
-from loligo.render.sort_key import SortKeyLayout, encode_depth
+from loligo.render.sort_key import SortKeyLayout
 
 
 @dataclass
@@ -66,44 +66,56 @@ class ModelTable:
 
 
 @njit(nogil=True, cache=True)
-def cull_units(
-    world: np.ndarray, centres: np.ndarray, radius: np.ndarray, planes: np.ndarray, lo: int, hi: int,
-    visible: np.ndarray,
+def gather_units(
+    world: np.ndarray, unit_centre: np.ndarray, unit_radius: np.ndarray, unit_model: np.ndarray,
+    unit_offsets: np.ndarray, unit_skin: np.ndarray, unit_color: np.ndarray, planes: np.ndarray,
+    view: np.ndarray, key_bits: np.ndarray, skinned: np.ndarray, translucent: np.ndarray, shape_start: np.ndarray,
+    shape_bones: np.ndarray, mesh: np.ndarray, material: np.ndarray, lo: int, hi: int, first_row: int,
+    visible: np.ndarray, keys: np.ndarray, meshes: np.ndarray, materials: np.ndarray, firsts: np.ndarray,
+    counts: np.ndarray, rows: np.ndarray,
 ) -> int:  # fmt: skip
-    """Units ``lo .. hi`` whose bounding sphere (centred on bone row ``centres[u]``, ``radius[u]`` metres)
-    meets the frustum ``planes (6, 4)``, written to ``visible``; returns how many."""
-    n = 0
+    """Cull units ``lo .. hi`` against the frustum ``planes (6, 4)`` (bounding spheres on bone rows
+    ``unit_centre`` with ``unit_radius``) and, for each visible unit, write its index to ``visible``, its draw
+    (sort key, its model's ``mesh`` and ``material``, its instance range from ``first_row``) to ``keys``,
+    ``meshes``, ``materials``, ``firsts`` and ``counts``, and its instance rows (shape row, bone row, packed
+    colour) to ``rows``. Returns how many units are visible.
+
+    ``view``: eye (3), forward (3), near, far, the depth field's largest value. ``key_bits``: the key of an
+    opaque and of a translucent draw without depth and material, then the depth and material shifts. The
+    depth is quantized as :func:`loligo.render.sort_key.encode_depth` does.
+    """
+    n, row = 0, 0
+    near, far, top = view[6], view[7], np.uint64(view[8])
     for u in range(lo, hi):
-        b = centres[u]
-        x, y, z, r = world[b, 0, 3], world[b, 1, 3], world[b, 2, 3], radius[u]
+        b = unit_centre[u]
+        x, y, z = np.float64(world[b, 0, 3]), np.float64(world[b, 1, 3]), np.float64(world[b, 2, 3])
         inside = True
         for k in range(6):
-            if planes[k, 0] * x + planes[k, 1] * y + planes[k, 2] * z + planes[k, 3] < -r:
+            if planes[k, 0] * x + planes[k, 1] * y + planes[k, 2] * z + planes[k, 3] < -unit_radius[u]:
                 inside = False
                 break
-        if inside:
-            visible[n] = u
-            n += 1
-    return n
-
-
-@njit(nogil=True, cache=True)
-def fill_instances(
-    visible: np.ndarray, unit_model: np.ndarray, unit_offsets: np.ndarray, unit_skin: np.ndarray,
-    unit_color: np.ndarray, skinned: np.ndarray, shape_start: np.ndarray, shape_bones: np.ndarray, out: np.ndarray,
-) -> None:  # fmt: skip
-    """Instance rows of the ``visible`` units, unit after unit, shape after shape: shape row, bone row (scene
-    graph row, or ``-1 - row`` of the skin palette for a skinned model) and the unit's packed colour."""
-    row = 0
-    for v in range(len(visible)):
-        u = visible[v]
+        if not inside:
+            continue
         m = unit_model[u]
+        distance = (x - view[0]) * view[3] + (y - view[1]) * view[4] + (z - view[2]) * view[5]
+        t = (min(max(distance, near), far) - near) / (far - near)
+        depth = min(np.uint64(t * view[8] + 0.5), top)
+        if translucent[m]:
+            depth = top - depth
+        base = key_bits[1] if translucent[m] else key_bits[0]
+        keys[n] = base | (depth << key_bits[2]) | (np.uint64(material[m]) << key_bits[3])
+        meshes[n], materials[n] = mesh[m], material[m]
+        visible[n] = u
+        firsts[n] = first_row + row
+        counts[n] = shape_start[m + 1] - shape_start[m]
         for s in range(shape_start[m], shape_start[m + 1]):
-            out[row, 0] = s
-            out[row, 1] = -1.0 - (unit_skin[u] + shape_bones[s]) if skinned[m] else unit_offsets[u] + shape_bones[s]
-            out[row, 2] = unit_color[u]
-            out[row, 3] = 0.0
+            rows[row, 0] = s
+            rows[row, 1] = -1.0 - (unit_skin[u] + shape_bones[s]) if skinned[m] else unit_offsets[u] + shape_bones[s]
+            rows[row, 2] = unit_color[u]
+            rows[row, 3] = 0.0
             row += 1
+        n += 1
+    return n
 
 
 @njit(nogil=True, cache=True)
@@ -144,40 +156,41 @@ class GatherInput:
     unit_skin: np.ndarray
     unit_color: np.ndarray  # (units,) packed colours (``pack_colors``)
     unit_centre: np.ndarray  # (units,) bone row of each unit's bounding sphere centre
-    unit_radius: np.ndarray
+    unit_radius: np.ndarray  # (units,) metres
+    shape_prefix: np.ndarray  # (units + 1,) instance rows of the units before each
     table: ModelTable
-    camera: Camera
-    layout: SortKeyLayout
+    planes: np.ndarray  # (6, 4) the view frustum
+    view: np.ndarray  # eye, forward, near, far, the depth field's largest value
+    key_bits: np.ndarray  # uint64: opaque and translucent keys without depth and material, the two shifts
+    any_skinned: bool
     skin: np.ndarray  # the frame's skin palette, written by the jobs (each its units' rows)
 
+    @classmethod
+    def of(cls, world: np.ndarray, unit_offsets: np.ndarray, unit_model: np.ndarray, unit_skin: np.ndarray,
+           unit_color: np.ndarray, unit_centre: np.ndarray, table: ModelTable, camera: Camera,
+           layout: SortKeyLayout, skin: np.ndarray, viewport: int = 0) -> GatherInput:  # fmt: skip
+        """The frame's gather input: the per-unit tables and what the camera and the layout fix."""
+        shapes = np.concatenate([[0], np.cumsum(np.diff(table.shape_start)[unit_model])]).astype(np.int64)
+        top = (1 << layout.bits("depth")) - 1
+        view = np.array([*camera.eye, *camera.forward, camera.near, camera.far, top], np.float64)
+        opaque = layout.pack(viewport=viewport, layer=layout.layer("opaque"))
+        translucent = layout.pack(viewport=viewport, layer=layout.layer("translucent"), translucent=1)
+        key_bits = np.array([opaque, translucent, layout.shift("depth"), layout.shift("material")], np.uint64)
+        return cls(world, unit_offsets, unit_model, unit_skin, unit_color, unit_centre, table.radius[unit_model],
+                   shapes, table, camera.frustum_planes(), view, key_bits, bool(table.skinned.any()), skin)  # fmt: skip
 
-def gather(job: GatherInput, context: RenderContext, lo: int, hi: int, viewport: int = 0) -> int:
+
+def gather(job: GatherInput, context: RenderContext, lo: int, hi: int) -> int:
     """Cull units ``lo .. hi`` and append one draw per visible unit to ``context``; returns the visible count."""
     t = job.table
-    planes = job.camera.frustum_planes()
+    cmd, rows = context.open_draws(hi - lo, int(job.shape_prefix[hi] - job.shape_prefix[lo]))
     visible = np.empty(hi - lo, np.int64)
-    visible = visible[: cull_units(job.world, job.unit_centre, job.unit_radius, planes, lo, hi, visible)]
-    if not len(visible):
-        return 0
-    models = job.unit_model[visible]
-    counts = t.shape_start[models + 1] - t.shape_start[models]
-    rows = context.reserve_instances(int(counts.sum()))
-    fill_instances(visible, job.unit_model, job.unit_offsets, job.unit_skin, job.unit_color, t.skinned,
-                   t.shape_start, t.shape_bones, rows)  # fmt: skip
-    if t.skinned[models].any():
-        skin_palette(job.world, visible, job.unit_model, job.unit_offsets, job.unit_skin, t.skinned, t.joint_start,
-                     t.joint_bones, t.inverse_binds, job.skin)  # fmt: skip
-    centres = job.world[job.unit_centre[visible], :, 3].astype(np.float64)
-    distance = (centres - np.asarray(job.camera.eye)) @ job.camera.forward
-    translucent = t.translucent[models]
-    layer = np.where(translucent, job.layout.layer("translucent"), job.layout.layer("opaque"))
-    keys = job.layout.pack(
-        viewport=viewport,
-        layer=layer,
-        translucent=translucent,
-        depth=encode_depth(distance, job.camera.near, job.camera.far, translucent, job.layout.bits("depth")),
-        material=t.material[models],
-    )
-    first = (context.num_instances - len(rows)) + np.concatenate([[0], np.cumsum(counts)[:-1]])
-    context.draws(keys, t.mesh[models], t.material[models], first, counts)
-    return len(visible)
+    n = gather_units(job.world, job.unit_centre, job.unit_radius, job.unit_model, job.unit_offsets, job.unit_skin,
+                     job.unit_color, job.planes, job.view, job.key_bits, t.skinned, t.translucent, t.shape_start,
+                     t.shape_bones, t.mesh, t.material, lo, hi, context.num_instances, visible, cmd["key"],
+                     cmd["mesh"], cmd["material"], cmd["first"], cmd["count"], rows)  # fmt: skip
+    context.close_draws(n, int(cmd["count"][:n].sum()))
+    if job.any_skinned:
+        skin_palette(job.world, visible[:n], job.unit_model, job.unit_offsets, job.unit_skin, t.skinned,
+                     t.joint_start, t.joint_bones, t.inverse_binds, job.skin)  # fmt: skip
+    return n

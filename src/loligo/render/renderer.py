@@ -193,9 +193,8 @@ class Renderer:
         for ctx in self.contexts:
             ctx.reset()
         self._setup(self.contexts[0], cam)
-        job = GatherInput(scene.graph.world, scene.graph.unit_offsets, scene.unit_model, self.unit_skin,
-                          self.unit_color, self.unit_centre, self.table.radius[scene.unit_model], self.table, cam,
-                          self.layout, self.skin)  # fmt: skip
+        job = GatherInput.of(scene.graph.world, scene.graph.unit_offsets, scene.unit_model, self.unit_skin,
+                             self.unit_color, self.unit_centre, self.table, cam, self.layout, self.skin)  # fmt: skip
         units = len(scene.unit_model)
         bounds = np.linspace(0, units, len(self.contexts)).astype(np.int64)
         scope = self.recorder.scope
