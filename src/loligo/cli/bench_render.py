@@ -12,6 +12,7 @@ from rich.table import Table
 from loligo.bench import render_bench
 from loligo.cli.apps import bench_app
 from loligo.cli.demo import _shipped_clips
+from loligo.cli.output import wide_console
 from loligo.render.video import parse_size
 
 
@@ -37,7 +38,7 @@ def bench_render(
     if as_json:
         typer.echo(json.dumps(result))
         return
-    console = Console()
+    console = wide_console()
     for case in result["crowds"]:
         table = Table(title=f"render front end: {case['characters']} characters, {case['bones']} bones, "
                       f"{case['instances']} instances, {case['draws']} draws (medians of {result['frames']} frames, "
