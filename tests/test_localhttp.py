@@ -73,10 +73,13 @@ def test_connections_over_the_cap_are_refused_and_counted_and_the_server_goes_on
         assert served.refused_connections == 1
         for sock in idle + [refused]:
             sock.close()
-        while time.monotonic() < deadline:
-            status = _request(served, "/", "localhost")[0]
-            if status == 200:
-                break
+        # The server frees a slot only once its handler has seen the close: until then it may still refuse.
+        status = None
+        while status != 200 and time.monotonic() < deadline:
+            try:
+                status = _request(served, "/", "localhost")[0]
+            except ConnectionError:
+                time.sleep(0.01)
         assert status == 200
 
 
