@@ -56,6 +56,9 @@ def test_errors_are_reported_per_frame_and_strict_stops_with_exit_2(env: dict[st
         (["GAME", "--gc-step", "64"], "--gc-step '64': expected a size with its unit, like 64KB or 1MB"),
         (["GAME", "--set", "characters"], "--set 'characters': expected NAME=NUMBER"),
         (["BROKEN"], "game.lua:1: unexpected symbol near"),
+        (["GAME", "--render", "null", "--video", "out.mp4"], "--video needs pictures: use --render gl"),
+        (["GAME", "--video", "out.avi"], "expected a .png, .gif, .mp4 file"),
+        (["GAME", "--size", "big"], "--size 'big': expected WIDTHxHEIGHT"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(env: dict[str, str], tmp_path: Path, args: list[str], message: str) -> None:
@@ -83,3 +86,15 @@ def test_ctrl_c_ends_an_endless_run_after_the_current_frame(env: dict[str, str],
         out, err = proc.communicate(timeout=120)
     assert proc.returncode == 0, err
     assert json.loads(out.splitlines()[-1])["frames"] >= 4
+
+
+def test_video_of_the_crowd_game_drawn_with_gl(env: dict[str, str], tmp_path: Path) -> None:
+    from PIL import Image
+
+    film = tmp_path / "crowd.gif"
+    done = loligo(env, "run", str(CROWD_GAME / "game.lua"), "--frames", "6", "--headless", "--set", "characters=12",
+                  "--video", str(film), "--size", "96x54")  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert f"wrote {film}" in done.stdout
+    with Image.open(film) as gif:
+        assert gif.size == (96, 54) and gif.n_frames == 6

@@ -7,6 +7,7 @@ import re
 import signal
 import sys
 import threading
+from contextlib import nullcontext
 from pathlib import Path
 
 import typer
@@ -20,6 +21,7 @@ from loligo.cli.demo import _shipped_clips
 from loligo.cli.output import wide_console
 from loligo.errors import LoligoError
 from loligo.render import BACKENDS
+from loligo.render.video import FrameWriter, check_output, parse_size
 from loligo.script.loop import GameLoop, StrictStop
 
 _SIZE = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*(kb|mb)\s*$", re.IGNORECASE)
@@ -62,6 +64,10 @@ def run(
     render: str | None = typer.Option(
         None, "--render", help="Draw every frame with the renderer's back-end: null (front end only) or gl."
     ),
+    video: Path | None = typer.Option(
+        None, "--video", help="Write the frames drawn (with gl) to this .mp4 or .gif, or the last one to a .png."
+    ),
+    size: str = typer.Option("640x360", "--size", help="Pixels of --render and --video, WIDTHxHEIGHT."),
     dt: float = typer.Option(1.0 / 60.0, min=0.0, help="Seconds of game time per frame."),
     strict: bool = typer.Option(False, "--strict", help="Stop at the first script error (exit 2) instead of going on."),
     gc_step: str = typer.Option(
@@ -78,6 +84,12 @@ def run(
     kb = parse_kilobytes(gc_step)
     if render not in (None, *BACKENDS):
         raise LoligoError(f"--render {render!r}: expected one of {', '.join(BACKENDS)}")
+    pixels = parse_size(size)
+    if video:
+        if render == "null":
+            raise LoligoError("--video needs pictures: use --render gl (the default with --video)")
+        render = "gl"
+        check_output(video, pixels)
     values = parse_settings(settings)
     if profile and not profile.resolve().parent.is_dir():
         raise LoligoError(f"{profile}: cannot write: the folder does not exist")
@@ -88,12 +100,20 @@ def run(
     try:
         with Progress(console=Console(stderr=True), transient=True) as progress:
             clips = _shipped_clips(progress)
+            film_or_none = FrameWriter(video, pixels, 1.0 / dt if dt else 30.0) if video else nullcontext()
             with profiler.session(trace_path=profile), GameLoop(
                 game, clips, strict=strict, gc_step_kb=kb if game.suffix == ".lua" else 0, threads=threads,
-                seed=seed, settings=values, dt=dt, report=_report, render=(render, (640, 360)) if render else None,
-            ) as loop:  # fmt: skip
+                seed=seed, settings=values, dt=dt, report=_report, render=(render, pixels) if render else None,
+            ) as loop, film_or_none as film:  # fmt: skip
                 task = progress.add_task(f"{game.name}", total=frames or None)
-                loop.run(frames, stop=stop.is_set, on_frame=lambda: progress.advance(task))
+
+                def on_frame() -> None:
+                    progress.advance(task)
+                    image = loop.engine.renderer.image if film else None
+                    if image is not None:
+                        film.write(image)
+
+                loop.run(frames, stop=stop.is_set, on_frame=on_frame)
                 summary = loop.times.summary() | {"units": loop.engine.units.alive, "error_frames": loop.errors}
     except StrictStop as exc:
         message = str(exc)
@@ -106,8 +126,9 @@ def run(
         typer.echo(json.dumps(summary))
         return
     _print_summary(game, summary)
-    if profile:
-        typer.echo(f"wrote {profile}")
+    for written in (profile, video):
+        if written:
+            typer.echo(f"wrote {written}")
 
 
 def _print_summary(game: Path, summary: dict) -> None:
