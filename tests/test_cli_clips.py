@@ -23,7 +23,7 @@ runner = CliRunner()
 def run(*args: str) -> str:
     result = runner.invoke(app, [str(a) for a in args], catch_exceptions=False)
     assert result.exit_code == 0, result.output
-    return result.output
+    return result.stdout  # warnings go to stderr
 
 
 def run_real(*args: str) -> subprocess.CompletedProcess:
@@ -98,13 +98,13 @@ def test_diff_reports_acl_error_worst_bones_first() -> None:
 
 def test_convert_round_trips(tmp_path: Path) -> None:
     mm = tmp_path / "104_30.acl.sjson"
-    out = run("convert", CLIP_104, mm, "--out-unit", "mm")
+    out = run("convert", CLIP_104, "-o", mm, "--out-unit", "mm")
     assert "44 bones, 273 samples at 24 Hz" in out
     assert "bind_translation = [ 0, 206.881" in mm.read_text()  # centimetres became millimetres
     same = json.loads(run("diff", CLIP_104, mm, "--candidate-unit", "mm", "--json"))
     assert same["max_error_m"] < 1e-12
     bvh = tmp_path / "104_30.bvh"
-    run("convert", CLIP_104, bvh)
+    run("convert", CLIP_104, "-o", bvh)
     assert json.loads(run("diff", CLIP_104, bvh, "--json"))["max_error_m"] < 1e-8
 
 

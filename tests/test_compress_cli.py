@@ -23,7 +23,7 @@ runner = CliRunner()
 def run(*args) -> str:
     result = runner.invoke(app, [str(a) for a in args], catch_exceptions=False)
     assert result.exit_code == 0, result.output
-    return result.output
+    return result.stdout  # warnings go to stderr
 
 
 def run_real(*args) -> subprocess.CompletedProcess:
@@ -61,7 +61,7 @@ def test_a_folder_compresses_in_parallel_and_a_bad_file_is_reported_while_the_ot
     for name in ("81_16", "82_01", "93_01"):
         shutil.copy(ACL / f"{name}.acl.sjson", src)
     (src / "broken.acl.sjson").write_text("version = 1\nclip = {")
-    result = run_real("compress", src, "-o", tmp_path / "out", "--jobs", "2", "--json")
+    result = run_real("compress", src, "--output-dir", tmp_path / "out", "--jobs", "2", "--json")
     assert result.returncode == 2
     rows = [json.loads(line) for line in result.stdout.splitlines()]
     names = ["81_16.acl.sjson", "82_01.acl.sjson", "93_01.acl.sjson", "broken.acl.sjson"]

@@ -147,12 +147,12 @@ def test_shared_track_list_loads(path: Path) -> None:
         assert track.precision == raw["precision"]
         assert np.array_equal(track.samples, np.array(raw["data"], dtype=np.float64))
     assert tracks.count_constant() >= 1  # each shared list starts with a constant track
-    with pytest.raises(FormatError, match="track list.*read_acl_tracks"):
+    with pytest.raises(FormatError, match="track list.*loligo inspect"):
         read_acl_clip(path)
 
 
 def test_clip_is_refused_by_the_track_list_reader() -> None:
-    with pytest.raises(FormatError, match="ACL clip.*read_acl_clip"):
+    with pytest.raises(FormatError, match="ACL clip.*loligo compress"):
         read_acl_tracks(CLIPS[0])
 
 
@@ -356,7 +356,7 @@ BAD = [
         "/clip/additive_format",
         "additive clips",
     ),  # fmt: skip
-    (lambda t: t.replace("clip = {", "track_list = {"), "/track_list", "read_acl_tracks"),
+    (lambda t: t.replace("clip = {", "track_list = {"), "/track_list", "loligo inspect shows its tracks"),
     (lambda t: t.replace("tracks = [", "bones2 = ["), "/bones2", "unknown field"),
     (lambda t: t.split("tracks = [")[0], "/", "missing field 'tracks'"),
     (

@@ -606,7 +606,7 @@ def test_header_defects_name_the_place() -> None:
     data = dumps(sample_everything(), MAGIC, VERSION)
     with pytest.raises(ArchiveError, match=r"^<bytes>: offset 0: reading header \(need 24 bytes, 5 left\)$"):
         load_everything(data[:5])
-    with pytest.raises(ArchiveError, match=r"offset 0: expected magic b'LANIM', found b'LTEST'"):
+    with pytest.raises(ArchiveError, match=r"offset 0: not a .lanim file: it starts with bytes 4c 54 45 53"):
         loads(data, Everything, b"LANIM", VERSION)
     with pytest.raises(
         ArchiveError, match=r"offset 16: file truncated: the header says \d+ payload bytes, \d+ present"

@@ -77,6 +77,12 @@ class Clip:
         if not (np.isfinite(self.sample_rate) and self.sample_rate > 0):
             raise FormatError(f"sample rate must be a positive number, not {self.sample_rate}")
 
+    def __repr__(self) -> str:
+        return (
+            f"Clip({self.name!r}: {self.num_bones} bones, {self.num_samples} samples at {self.sample_rate:g} Hz, "
+            f"{self.duration:.4g} s, {self.raw_size:,} raw bytes)"
+        )
+
     @property
     def num_samples(self) -> int:
         return self.rotations.shape[0]

@@ -101,6 +101,13 @@ class ErrorReport:
         order = np.argsort(-bone_max, kind="stable")
         return [(int(b), self.bone_names[b], float(bone_max[b])) for b in order]
 
+    def __repr__(self) -> str:
+        return (
+            f"ErrorReport(max {self.max * 100:.4g} cm at {self.worst_bone_name!r} sample {self.worst_sample}, "
+            f"p99 {self.p99 * 100:.4g} cm, mean {self.mean * 100:.4g} cm; {len(self.bone_names)} bones, "
+            f"{self.errors.shape[0]} samples, shell {float(self.shell.max()) * 100:g} cm)"
+        )
+
     def to_dict(self) -> dict:
         """A JSON-ready summary (metres, seconds, radians)."""
         out = {
@@ -147,7 +154,7 @@ def measure_error(
     b = reference.num_bones
     shell_arr = np.broadcast_to(np.asarray(shell, dtype=np.float64), (b,)).copy()
     if not np.all(np.isfinite(shell_arr)) or np.any(shell_arr < 0.0):
-        raise LoligoError(f"shell distance must be a non-negative number of metres, not {shell!r}")
+        raise LoligoError(f"shell distance must be a non-negative number of metres, not {shell}")
 
     parents = reference.skeleton.parents
     errors = np.empty((reference.num_samples, b))

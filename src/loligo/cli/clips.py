@@ -1,4 +1,4 @@
-"""``loligo inspect``, ``loligo convert`` and ``loligo diff``: look at clips, change their format, compare them."""
+"""``loligo inspect`` and ``loligo diff``: look at clips (``.lanim`` too, decoded on the fly), compare them."""
 
 from __future__ import annotations
 
@@ -15,27 +15,13 @@ from loligo.anim.clip import SUB_TRACKS, Clip, TrackKind
 from loligo.anim.error import COMPOSITIONS, measure_error
 from loligo.anim.scalar_tracks import ScalarTrackSet
 from loligo.cli.apps import app
+from loligo.cli.batch import report_problems
 from loligo.cli.output import json_text, plain_console
-from loligo.errors import LoligoError
-from loligo.io import DEFAULT_UNITS, format_of, load_clip, load_clips, save_clip
-from loligo.io.units import parse_length, parse_unit
+from loligo.io import format_of, load_clip, load_clips, unit_of
+from loligo.io.plausible import clip_height, height_warning
+from loligo.io.units import LENGTH_HELP, UNIT_HELP, describe_unit, parse_length
 
 TREE_LEVELS = 16  # 4 columns a level: deeper would not fit an 80-column terminal beside the names
-UNIT_HELP = "File unit: a name (m, cm, mm, in, ft) or metres per file unit (0.056444). Default: the format's own."
-
-
-def _unit_for(path: Path, unit: str | None) -> float:
-    return DEFAULT_UNITS[format_of(path)] if unit is None else parse_unit(unit)
-
-
-def clip_height(clip: Clip) -> float:
-    """Highest minus lowest joint over the whole clip along y, metres.
-
-    y is up in glTF (by its specification), in BVH by convention and in the shared ACL clips; guessing the up
-    axis from the motion fails on clips that travel or lie down.
-    """
-    y = clip.positions()[..., 1]
-    return float(y.max() - y.min())
 
 
 def _clip_summary(clip: Clip, unit: float) -> dict:
@@ -111,7 +97,8 @@ def _print_clip(console: Console, path: Path, fmt: str, summary: dict, clip: Cli
     head.add_row("raw size", f"{summary['raw_size_bytes']:,} bytes")
     head.add_row(
         "height",
-        f"{summary['height_file_units']:.4g} file units = {summary['height_m']:.4g} m (unit {summary['unit_m']:g} m)",
+        f"{summary['height_file_units']:.4g} file units = {summary['height_m']:.4g} m "
+        f"(unit {describe_unit(summary['unit_m'])})",
     )
     console.print(head)
     kinds = Table("sub-tracks", *(k.name.lower() for k in TrackKind), box=None, padding=(0, 2))
@@ -140,7 +127,9 @@ def _print_track_set(console: Console, path: Path, summary: dict) -> None:
 
 @app.command("inspect")
 def inspect(
-    file: Path = typer.Argument(..., help="A clip file: .bvh, .gltf, .glb, .acl.sjson (clip or track list) or .npz."),
+    file: Path = typer.Argument(
+        ..., help="A clip file: .bvh, .gltf, .glb, .acl.sjson (clip or track list), .npz or .lanim (decoded)."
+    ),
     unit: str | None = typer.Option(None, "--unit", help=UNIT_HELP),
     rate: float | None = typer.Option(
         None, "--rate", min=0.001, help="Hz to resample keyframed glTF clips at (default 30)."
@@ -150,13 +139,15 @@ def inspect(
 ) -> None:
     """Skeleton tree, sample rate, duration, samples, raw size, height, and default/constant/animated sub-tracks."""
     fmt = format_of(file)
-    scale = _unit_for(file, unit)
+    scale = unit_of(file, unit)
     if fmt == "acl":
         from loligo.io.acl import read_acl
 
         items = [read_acl(file, unit=scale)]
     else:
         items = load_clips(file, unit=scale, rate=rate)
+    if isinstance(items[0], Clip) and fmt != "lanim":  # a .lanim was checked when it was compressed
+        report_problems([{"warning": w} for w in [height_warning(items[0], scale, str(file))] if w])
     summaries = [_track_set_summary(x) if isinstance(x, ScalarTrackSet) else _clip_summary(x, scale) for x in items]
     if as_json:
         key = "track_lists" if isinstance(items[0], ScalarTrackSet) else "clips"
@@ -171,37 +162,17 @@ def inspect(
             _print_clip(console, file, fmt, summary, item, tree and i == 0)
 
 
-@app.command("convert")
-def convert(
-    source: Path = typer.Argument(..., help="The clip to read (.bvh, .gltf, .glb, .acl.sjson, .npz)."),
-    target: Path = typer.Argument(..., help="The file to write (.bvh, .acl.sjson, .npz); written whole or not at all."),
-    unit: str | None = typer.Option(None, "--unit", help="Unit of the input file. " + UNIT_HELP),
-    out_unit: str | None = typer.Option(None, "--out-unit", help="Unit of the output file. " + UNIT_HELP),
-    rate: float | None = typer.Option(
-        None, "--rate", min=0.001, help="Hz to resample keyframed glTF clips at (default 30)."
-    ),
-    clip_index: int = typer.Option(0, "--clip", min=0, help="Which animation of a glTF file (0: the first)."),
-) -> None:
-    """Convert a clip between the formats; prints what was written."""
-    clips = load_clips(source, unit=_unit_for(source, unit), rate=rate)
-    if clip_index >= len(clips):
-        raise LoligoError(f"{source}: has {len(clips)} animation(s), no --clip {clip_index}")
-    clip = clips[clip_index]
-    try:
-        save_clip(clip, target, unit=_unit_for(target, out_unit))
-    except OSError as exc:
-        raise LoligoError(f"{target}: cannot write: {exc.strerror or exc}") from None
-    typer.echo(f"wrote {target}: {clip.num_bones} bones, {clip.num_samples} samples at {clip.sample_rate:g} Hz")
-
-
 @app.command("diff")
 def diff(
     reference: Path = typer.Argument(..., help="The reference (raw) clip."),
     candidate: Path = typer.Argument(..., help="The clip to measure against it (same bones; any rate)."),
-    shell: str = typer.Option(
-        "3cm", "--shell", help="Virtual vertex distance from each bone, e.g. 3cm or 0.03m (bare number: cm)."
-    ),
-    unit: str | None = typer.Option(None, "--unit", help="Unit of both files. " + UNIT_HELP),
+    shell: str = typer.Option("3cm", "--shell", help=f"Virtual vertex distance from each bone, {LENGTH_HELP}."),
+    unit: str | None = typer.Option(
+        None,
+        "--unit",
+        help="Unit of both files (a .lanim is metres; the other file then defaults to the unit of "
+        "the .lanim's source). " + UNIT_HELP,
+    ),  # fmt: skip
     candidate_unit: str | None = typer.Option(None, "--candidate-unit", help="Unit of the candidate if it differs."),
     composition: str = typer.Option(
         "matrix",
@@ -215,16 +186,17 @@ def diff(
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object (metres, seconds, radians)."),
 ) -> None:
     """Object-space error of CANDIDATE against REFERENCE (ACL's metric): max, 99th percentile, mean, worst bones."""
-    ref = load_clip(reference, unit=_unit_for(reference, unit))
-    cand = load_clip(candidate, unit=_unit_for(candidate, candidate_unit or unit))
-    report = measure_error(
-        ref, cand, shell=parse_length(shell, default_unit="cm"), local=local, composition=composition
-    )
+    ref_unit, cand_unit = _diff_units(reference, candidate, unit, candidate_unit or unit)
+    ref = load_clip(reference, unit=ref_unit)
+    cand = load_clip(candidate, unit=cand_unit)
+    report_problems([{"warning": w} for w in [height_warning(ref, ref_unit, str(reference))] if w])
+    report = measure_error(ref, cand, shell=parse_length(shell), local=local, composition=composition)
     if as_json:
         summary = report.to_dict()
         summary.update(
-            reference=str(reference), candidate=str(candidate), shell_m=float(report.shell[0]), composition=composition
-        )
+            reference=str(reference), candidate=str(candidate), shell_m=float(report.shell[0]),
+            composition=composition, reference_unit_m=ref_unit, candidate_unit_m=cand_unit,
+        )  # fmt: skip
         if top:
             summary["bones"] = summary["bones"][:top]
         typer.echo(json_text(summary, indent=2))
@@ -236,6 +208,9 @@ def diff(
         f"{candidate.name} against {reference.name}: {ref.num_bones} bones, {ref.num_samples} samples",
     )
     head.add_row("shell", f"{report.shell[0] * 100:g} cm, {composition} composition")
+    head.add_row(
+        "units", f"{reference.name} in {describe_unit(ref_unit)}, {candidate.name} in {describe_unit(cand_unit)}"
+    )
     head.add_row(
         "max",
         f"{report.max * 100:.6g} cm ({report.worst_bone_name} at {report.worst_time:.4f} s, sample {report.worst_sample})",
@@ -256,3 +231,20 @@ def diff(
             ]
         table.add_row(*row)
     console.print(table)
+
+
+def _diff_units(reference: Path, candidate: Path, unit: str | None, candidate_unit: str | None) -> tuple[float, float]:
+    """Metres per unit of both files; a raw file compared with a ``.lanim`` is read, unless told, in the unit the
+    ``.lanim`` remembers of its source (so a file against its own compressed clip needs no flag)."""
+    from loligo.anim.runtime import CompressedClip
+
+    units = [unit_of(reference, unit), unit_of(candidate, candidate_unit)]
+    given = [unit, candidate_unit]
+    paths = [reference, candidate]
+    for i in (0, 1):
+        other = paths[1 - i]
+        if given[i] is None and format_of(paths[i]) != "lanim" and format_of(other) == "lanim" and other.is_file():
+            packed = CompressedClip.load(other)
+            if packed.source_unit and packed.source_format == format_of(paths[i]):
+                units[i] = packed.source_unit
+    return units[0], units[1]

@@ -65,7 +65,9 @@ def demo(
     threads: int | None = typer.Option(
         None, min=1, help="Threads that run the kernel jobs, the main thread included (default: one per core)."
     ),
-    dt: float = typer.Option(1.0 / 60.0, min=0.0, help="Seconds of animation each frame advances."),
+    dt: float = typer.Option(
+        1.0 / 60.0, min=0.0, show_default=False, help="Seconds of animation each frame advances. \\[default: 1/60 s]"
+    ),
     fps: float = typer.Option(0.0, min=0.0, help="Frame-rate cap (0: as fast as possible)."),
     seed: int = typer.Option(0, help="Seed of the random clips, times, speeds and headings."),
     profile: Path | None = typer.Option(None, "--profile", help="Write the run as a Chrome trace JSON file."),

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import threading
+import time
 import webbrowser
 from pathlib import Path
 
@@ -56,12 +57,28 @@ def view(
         if open_browser:
             webbrowser.open(server.url)
         try:
-            threading.Event().wait()
+            _show_status(store, relay)
         except KeyboardInterrupt:
             pass
         finally:
             if relay:
                 relay.close()
+
+
+def _show_status(store: EventStore, relay: StreamRelay | None) -> None:
+    """Until interrupted; a live view prints on stderr each change of the stream's status (connected, engine
+    unreachable and retrying), and the attempts of a long wait at 1, 2, 4, 8 ... so that the terminal stays
+    readable."""
+    if relay is None:
+        threading.Event().wait()
+    err, last, shown = Console(stderr=True), "", 0
+    while True:
+        time.sleep(0.1)
+        status, attempts = store.status, relay.attempts
+        kind = status.split(";", 1)[0]
+        if kind != last or attempts >= 2 * shown:
+            err.print(status, highlight=False, markup=False, soft_wrap=True)
+            last, shown = kind, max(attempts, 1)
 
 
 @bench_app.command("profiler")

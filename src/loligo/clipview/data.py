@@ -154,9 +154,9 @@ def _describe(path: Path, clip: Clip) -> dict[str, Any]:
 
 def size_summary(reference: Clip, compressed: CompressedClip) -> dict[str, Any]:
     """Raw against compressed bytes and the compressed bytes by part, as ``loligo stats`` counts them."""
-    from loligo.cli.compress import compressed_clip_stats
+    from loligo.anim.runtime.stats import clip_stats
 
-    stats = compressed_clip_stats(compressed, compressed.source or compressed.name)
+    stats = clip_stats(compressed)
     parts = [{"part": "header (metadata + track table)", "bytes": stats["bytes"]["header"]}]
     for name, t in stats["by_track_type"].items():
         if t["tracks"]:

@@ -62,7 +62,11 @@ _BIND_FIELDS = {"bind_rotation": 4, "bind_translation": 3, "bind_scale": 3}
 _LIST_TRACK_KEYS = {"name", "type", "data"} | _LIST_TRACK_FLOATS | _LIST_TRACK_INTS | set(_BIND_FIELDS)
 _NUMBER_TYPES = (int, float)  # bool is a subclass of int: compared by exact type
 _HEX_RE = re.compile(r"[0-9A-Fa-f]{1,16}")
-_KINDS = {"clip": ("clip", "read_acl_clip"), "track_list": ("track list", "read_acl_tracks")}
+# What each kind of ACL file is called, and what can be done with it when a command wanted the other kind.
+_KINDS = {
+    "clip": ("clip", "loligo compress, convert and diff take it"),
+    "track_list": ("track list", "loligo inspect shows its tracks; compress, convert and diff need a clip"),
+}
 
 
 class _Document:
@@ -204,8 +208,8 @@ class _Document:
         other = "track_list" if wanted == "clip" else "clip"
         if wanted not in root:
             if other in root:
-                what, reader = _KINDS[other]
-                self.fail(f"/{other}", f"this is an ACL {what}, not a {_KINDS[wanted][0]}: read it with {reader}")
+                what, use = _KINDS[other]
+                self.fail(f"/{other}", f"this is an ACL {what}, not a {_KINDS[wanted][0]}: {use}")
             self.fail("", f"missing field {wanted!r}: expected an ACL {_KINDS[wanted][0]} file")
         if other in root:
             self.fail(f"/{other}", "a file holds a clip or a track list, not both")

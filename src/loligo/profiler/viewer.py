@@ -79,6 +79,7 @@ class StreamRelay:
     def __init__(self, host: str, port: int, store: EventStore, retry_seconds: float = 0.5) -> None:
         self.host, self.port, self.store = host, port, store
         self.retry_seconds = retry_seconds
+        self.attempts = 0  # connections tried that ended (failed or closed by the engine)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="profiler-relay", daemon=True)
         self._thread.start()
@@ -105,11 +106,13 @@ class StreamRelay:
                         self.store.dropped = record["frames"]
             except FormatError as exc:
                 problem = f" (last error: {exc})"
-            except LoligoError:
-                pass  # nothing listens there (yet, or any more): try again
+            except LoligoError as exc:
+                # Nothing listens there (yet, or any more): say so, and try again.
+                waiting, problem = f"the engine at {address} is unreachable", f" ({str(exc).rsplit(': ', 1)[-1]})"
             except Exception as exc:  # a bug here must not leave the page saying "connected"
                 problem = f" (the relay failed: {type(exc).__name__}: {exc}; reconnecting)"
-            self.store.status = waiting + problem
+            self.attempts += 1
+            self.store.status = f"{waiting}{problem}; retrying every {self.retry_seconds:g} s (attempt {self.attempts})"
             self._stop.wait(self.retry_seconds)
 
 

@@ -26,6 +26,7 @@ from typing import Any, Protocol, TypeVar
 import numpy as np
 
 from loligo.errors import FormatError
+from loligo.io.sniff import looks_like
 
 MAX_DEPTH = 64  # levels of obj/list nesting; bounds recursion on corrupted input
 MAX_NDIM = 32  # the dimension limit every NumPy version supports
@@ -198,7 +199,10 @@ class Archive:
             raise ArchiveError(f"reading header (need {HEADER_SIZE} bytes, {size} left)", source, 0)
         found, crc, version, length = HEADER.unpack_from(view, 0)
         if found != padded:
-            raise ArchiveError(f"expected magic {magic!r}, found {found.rstrip(bytes(1))!r}", source, 0)
+            # Files are named after their magic (LANIM: .lanim); saying what the file is instead helps more
+            # than two byte strings.
+            name = "." + padded.rstrip(bytes(1)).decode("ascii", "replace").lower()
+            raise ArchiveError(f"not a {name} file: {looks_like(bytes(view[:64]))}", source, 0)
         if version > max_version:
             raise ArchiveError(
                 f"format version {version} is newer than this program reads (up to {max_version})", source, 12

@@ -26,9 +26,9 @@ def _per_bone(value: float | np.ndarray, n: int, what: str, positive: bool) -> n
     try:
         arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)).copy()
     except (ValueError, TypeError):
-        raise CompressionError(f"the {what} must be one number or one per bone ({n}), not {value!r}") from None
+        raise CompressionError(f"the {what} must be one number or one per bone ({n}), not {value}") from None
     if not np.all(np.isfinite(arr)) or np.any(arr <= 0 if positive else arr < 0):
-        raise CompressionError(f"the {what} must be {'positive' if positive else 'non-negative'} metres, not {value!r}")
+        raise CompressionError(f"the {what} must be {'positive' if positive else 'non-negative'} metres, not {value}")
     return arr
 
 
@@ -80,7 +80,7 @@ def compress(
     if profile not in PROFILES:
         raise CompressionError(f"unknown profile {profile!r}: expected one of {', '.join(PROFILES)}")
     if not (np.isfinite(jump_interval) and jump_interval > 0):
-        raise CompressionError(f"the jump interval must be a positive number of seconds, not {jump_interval!r}")
+        raise CompressionError(f"the jump interval must be a positive number of seconds, not {jump_interval}")
     _check_range(clip)
     shells = _per_bone(shell, clip.num_bones, "shell distance", positive=False)
     bounds = _per_bone(error, clip.num_bones, "error threshold", positive=True)

@@ -55,6 +55,16 @@ class CompressedClip:
     source_format: str = ""
     source_unit: float = 0.0
 
+    def __repr__(self) -> str:
+        source = f" from {self.source!r}" if self.source else ""
+        if self.source_unit:
+            source += f" ({self.source_format}, {self.source_unit:g} m per unit)"
+        return (
+            f"CompressedClip({self.name!r}{source}: {len(self.bone_names)} bones, {self.num_samples} samples at "
+            f"{self.sample_rate:g} Hz, {self.profile} profile, bound {self.threshold * 100:g} cm, "
+            f"{self.sizes()['compressed']:,} bytes)"
+        )
+
     def serialize(self, ar: Archive) -> None:
         """Write or read every field (the layout of ``.lanim``), then check what was read."""
         self._serialize_clip(ar)
