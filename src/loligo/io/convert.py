@@ -45,7 +45,7 @@ def convert_file(item: Input, dest: Destination, opts: ConvertOptions) -> list[d
     bones, samples, rate), or one ``{"input", "error"}``; a dict may carry ``warning`` (implausible height)."""
     src = str(item.path)
     try:
-        source_format, source_unit, warning = format_of(src), 1.0, None
+        source_format, source_unit, warning, several = format_of(src), 1.0, None, False
         if source_format == "lanim":
             from loligo.anim.runtime import CompressedClip
 
@@ -54,10 +54,11 @@ def convert_file(item: Input, dest: Destination, opts: ConvertOptions) -> list[d
             source_format, source_unit = packed.source_format, packed.source_unit or None
         else:
             unit = unit_of(src, opts.unit)
-            clips = pick_clips(load_clips(src, unit=unit, rate=opts.rate), opts.clip, src)
+            every = load_clips(src, unit=unit, rate=opts.rate)
+            clips, several = pick_clips(every, opts.clip, src), len(every) > 1
             warning, source_unit = height_warning(clips[0], unit, src), unit
         suffix = _suffix(item, dest, opts, source_format)
-        outs = dest.paths(item, stem_of(item.path, (*FORMATS, LANIM)), [c.name for c in clips], suffix)
+        outs = dest.paths(item, stem_of(item.path, (*FORMATS, LANIM)), [c.name for c in clips], suffix, several)
         # The source's unit when the output is in the source's format (a .lanim remembers it); else the default.
         same = WRITABLE.get(suffix) == source_format
         results = []

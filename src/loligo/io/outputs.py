@@ -80,8 +80,9 @@ class Destination:
             )
         return cls(Path(output), False, force)
 
-    def paths(self, item: Input, stem: str, clip_names: list[str], suffix: str) -> list[Path]:
-        """One output path per clip of ``item``; an error if one exists (without ``force``) or if a file
+    def paths(self, item: Input, stem: str, clip_names: list[str], suffix: str, of_several: bool = False) -> list[Path]:
+        """One output path per clip of ``item`` (named after the clip too if there are several, or if
+        ``of_several``: picked from a file of several); an error if one exists (without ``force``) or if a file
         destination would get several."""
         if not self.is_folder:
             if len(clip_names) > 1:
@@ -92,7 +93,7 @@ class Destination:
             outs = [self.path]
         else:
             folder = self.path / item.subfolder
-            if len(clip_names) == 1:
+            if len(clip_names) == 1 and not of_several:
                 names = [stem]
             else:
                 names = [f"{stem}-{_safe(n) if n else i}" for i, n in enumerate(clip_names)]

@@ -55,8 +55,9 @@ def compress_file(item: Input, dest: Destination, opts: CompressOptions) -> list
     src = str(item.path)
     try:
         unit = unit_of(src, opts.unit)
-        clips = pick_clips(load_clips(src, unit=unit, rate=opts.rate), opts.clip, src)
-        outs = dest.paths(item, stem_of(item.path, FORMATS), [c.name for c in clips], ".lanim")
+        every = load_clips(src, unit=unit, rate=opts.rate)
+        clips = pick_clips(every, opts.clip, src)
+        outs = dest.paths(item, stem_of(item.path, FORMATS), [c.name for c in clips], ".lanim", len(every) > 1)
         warning = height_warning(clips[0], unit, src)
         results = []
         for clip, out in zip(clips, outs, strict=True):
