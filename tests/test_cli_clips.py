@@ -112,8 +112,8 @@ def test_bad_input_is_one_line_and_exit_code_2(tmp_path: Path) -> None:
     cases = [
         ("inspect", ACL / "format_reference.acl.sjson"),
         ("diff", CLIP_104, ACL / "49_15.acl.sjson"),
-        ("convert", CLIP_104, tmp_path / "out.gltf"),
-        ("convert", CLIP_104, tmp_path / "missing" / "out.acl.sjson"),
+        ("convert", CLIP_104, "-o", tmp_path / "out.gltf"),
+        ("convert", CLIP_104, "-o", tmp_path / "missing" / "out.acl.sjson"),
     ]
     for args in cases:
         result = run_real(*args)

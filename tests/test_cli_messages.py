@@ -11,9 +11,11 @@ import time
 import numpy as np
 from cli_run import loligo
 from conftest import DATA
+from typer.testing import CliRunner
 
 from loligo.anim.error import measure_error
 from loligo.anim.offline import compress
+from loligo.cli.main import app
 from loligo.io import load_clip
 from loligo.io.units import parse_unit
 
@@ -43,13 +45,16 @@ def test_packed_clips_and_error_reports_print_as_short_summaries():
     assert max(len(repr(x)) for x in (clip, packed, report)) < 250
 
 
-def test_help_shows_readable_defaults_every_unit_name_and_no_bool_type(tmp_path):
-    for command in (("compress",), ("convert",), ("decompress",), ("diff",), ("inspect",), ("demo",)):
-        text = loligo(*command, "--help", cwd=tmp_path).stdout
+def test_help_shows_readable_defaults_every_unit_name_and_no_bool_type():
+    def help_of(*command: str) -> str:
+        result = CliRunner().invoke(app, [*command, "--help"], catch_exceptions=False)
+        return " ".join(result.stdout.replace("│", " ").split())
+
+    for command in ("compress", "convert", "decompress", "diff", "inspect", "stats", "demo"):
+        text = help_of(command)
         assert "<bool>" not in text and "0.01666" not in text, command
-    demo = " ".join(loligo("demo", "--help", cwd=tmp_path).stdout.split())
-    assert "[default: 1/60 s]" in demo
-    compress_help = " ".join(loligo("compress", "--help", cwd=tmp_path).stdout.split())
+    assert "[default: 1/60 s]" in help_of("demo")
+    compress_help = help_of("compress")
     assert "m, cm, mm, dm, in, ft" in compress_help and "[default: 0.01cm]" in compress_help
 
 

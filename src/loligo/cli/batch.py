@@ -31,7 +31,7 @@ QUIET = typer.Option(False, "-q", "--quiet", help="No progress bar and no table:
 UNIT = typer.Option(None, "--unit", help=UNIT_HELP)
 UNIT_MAP = typer.Option(
     None, "--unit-map", help="A file of 'GLOB UNIT' lines giving the unit of each input (first match; "
-    "others: --unit). See docs/formats.md.",
+    "others: --unit). See docs/cli.md.",
 )  # fmt: skip
 CLIP = typer.Option(None, "--clip", help="One animation of a multi-animation file, by name or index (default: all).")
 
