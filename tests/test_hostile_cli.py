@@ -81,7 +81,7 @@ def test_lone_surrogates_in_names_are_one_line_errors(tmp_path: Path) -> None:
     path = tmp_path / "surrogate.gltf"
     path.write_text(json.dumps(doc))
     _one_line_error(_run("inspect", str(path)), str(path), "/nodes/0/name", "lone surrogate")
-    _one_line_error(_run("convert", str(path), str(tmp_path / "out.bvh")), "lone surrogate")
+    _one_line_error(_run("convert", str(path), "-o", str(tmp_path / "out.bvh")), "lone surrogate")
     assert not (tmp_path / "out.bvh").exists()
 
 
@@ -94,10 +94,12 @@ def test_outputs_that_cannot_be_written_are_named_in_one_line(tmp_path: Path) ->
     assert _run("compress", str(clip), "-o", str(lanim)).returncode == 0
     missing_bvh = tmp_path / "no" / "clip.bvh"
     _one_line_error(_run("decompress", str(lanim), "-o", str(missing_bvh)), str(missing_bvh), "No such file")
-    folder = tmp_path / "folder.bvh"
+    # A directory where the output file goes (-o DIR is a folder to write into: see docs/cli.md).
+    folder = tmp_path / "clip.bvh"
     folder.mkdir()
-    _one_line_error(_run("decompress", str(lanim), "-o", str(folder)), str(folder), "it is a directory")
-    assert list(folder.iterdir()) == [] and sorted(p.name for p in tmp_path.iterdir()) == ["clip.lanim", "folder.bvh"]
+    result = _run("decompress", str(lanim), "--output-dir", str(tmp_path), "--to", "bvh", "--force")
+    _one_line_error(result, str(folder), "it is a directory")
+    assert list(folder.iterdir()) == [] and sorted(p.name for p in tmp_path.iterdir()) == ["clip.bvh", "clip.lanim"]
 
 
 def test_a_deep_chain_inspects_in_bounded_time_and_output(tmp_path: Path) -> None:

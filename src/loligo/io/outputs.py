@@ -105,7 +105,7 @@ class Destination:
                 raise LoligoError(f"{out}: exists; use --force to replace it")
         if not self.is_folder and not self.path.parent.is_dir():
             # A folder is created when asked for; a file's folder is not (a mistyped path would leave folders).
-            raise LoligoError(f"{self.path}: cannot write: no folder {self.path.parent}")
+            raise LoligoError(f"{self.path}: cannot write: No such file or directory")
         for out in outs:
             out.parent.mkdir(parents=True, exist_ok=True)
         return outs

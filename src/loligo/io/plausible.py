@@ -3,6 +3,10 @@ fox, and everything computed from it (errors, bounds, shells) is off by the same
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
+
 from loligo.anim.clip import Clip
 from loligo.io.units import describe_unit
 
@@ -21,8 +25,9 @@ def clip_height(clip: Clip) -> float:
     y is up in glTF (by its specification), in BVH by convention and in the shared ACL clips; guessing the up
     axis from the motion fails on clips that travel or lie down.
     """
-    y = clip.positions()[..., 1]
-    return float(y.max() - y.min())
+    with np.errstate(all="ignore"):  # a clip of huge values has no finite height: inf, not a warning
+        y = clip.positions()[..., 1]
+        return float(y.max() - y.min())
 
 
 def height_warning(clip: Clip, unit: float, source: str) -> str | None:
@@ -32,7 +37,7 @@ def height_warning(clip: Clip, unit: float, source: str) -> str | None:
         return None
     height = clip_height(clip)
     low, high = PLAUSIBLE_HEIGHT
-    if low <= height <= high or height == 0.0:
+    if low <= height <= high or height == 0.0 or not math.isfinite(height):
         return None
     in_file_units = height / unit
     likely = [
