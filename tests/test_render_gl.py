@@ -20,7 +20,8 @@ from loligo.engine import World
 from loligo.engine.crowd import populate
 from loligo.engine.scene_graph import SceneGraph
 from loligo.jobs import JobSystem
-from loligo.render import Camera, Model, Renderer, Scene
+from loligo.profiler.chrome_trace import load_chrome_trace
+from loligo.render import PASSES, Camera, Model, Renderer, Scene
 from loligo.render.models import BOX_MESH, MATERIAL_IDS
 
 SIZE = (320, 180)
@@ -106,7 +107,7 @@ def test_videos_of_a_clip_and_the_crowd(tmp_path: Path) -> None:
     mp4 = tmp_path / "crowd.mp4"
     png = tmp_path / "crowd.png"
     done = _loligo("demo", "--characters", "20", "--frames", "6", "--threads", "2", "--size", "160x90",
-                   "--video", str(mp4), "--render", str(png))  # fmt: skip
+                   "--video", str(mp4), "--render", str(png), "--profile", str(tmp_path / "trace.json"))  # fmt: skip
     assert done.returncode == 0, done.stderr
     assert f"wrote {mp4}" in done.stdout and f"wrote {png}" in done.stdout
     reader = imageio_ffmpeg.read_frames(str(mp4))
@@ -116,7 +117,9 @@ def test_videos_of_a_clip_and_the_crowd(tmp_path: Path) -> None:
     assert picture.shape == (90, 160, 3)
     colourful = np.ptp(picture, axis=-1) > 60  # the characters' clothes; the sky and the ground are greyish
     assert colourful.mean() > 0.005
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["crowd.mp4", "crowd.png", "fox.gif"]  # no part files
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["crowd.mp4", "crowd.png", "fox.gif", "trace.json"]
+    names = {e["name"] for e in load_chrome_trace(tmp_path / "trace.json")}
+    assert {*PASSES, "gather", "build_display_list", "AnimationPlayer::update"} <= names  # the profiler shows them
 
 
 def test_no_gl_gives_one_line_naming_the_missing_package(tmp_path: Path) -> None:

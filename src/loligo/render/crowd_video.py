@@ -73,6 +73,8 @@ def _record(world: World, renderer: Renderer, outputs: Sequence[Path], frames: i
                         w.write(image)
             if on_frame:
                 on_frame()
+        # World.frame ends each profiler frame before the render that follows it: the last render closes one.
+        renderer.recorder.frame_end()
         files = [w.close() for w in writers]
     except BaseException:
         for w in writers:
