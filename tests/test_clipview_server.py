@@ -215,6 +215,8 @@ def test_the_command_rejects_bad_input_in_one_line(tmp_path: Path) -> None:
     (tmp_path / "empty").mkdir()
     empty = _view(str(tmp_path / "empty"))
     assert empty.returncode == 2 and "no clip files" in empty.stderr and "Traceback" not in empty.stderr
+    bare = _view(str(BVH), "--error", "1")
+    assert bare.returncode == 2 and "needs a unit" in bare.stderr and "Traceback" not in bare.stderr
     wrong = _view(str(BVH), "--compare", str(BVH))
     assert wrong.returncode == 2 and ".lanim" in wrong.stderr and "Traceback" not in wrong.stderr
 
