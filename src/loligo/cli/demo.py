@@ -109,8 +109,11 @@ def demo(
                     on_frame=lambda _times: progress.advance(task), systems=game and game.attach,
                 )  # fmt: skip
                 if pictures:
+                    # The film reruns the same frames; its own gameplay scene (same seed) places the items drawn.
+                    filmed = GameplayDemo(characters, gameplay_handlers.value, seed) if gameplay else None
                     written = crowd_video.record_with_progress(progress, clips, pictures, characters, result.frames,
-                                                               threads, dt, seed, pixels)  # fmt: skip
+                                                               threads, dt, seed, pixels, filmed and filmed.attach,
+                                                               filmed and filmed.item_centres)  # fmt: skip
     finally:
         signal.signal(signal.SIGINT, previous)
     summary = {**result.summary(), **(game.summary() if game else {})}

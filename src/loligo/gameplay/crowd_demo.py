@@ -11,6 +11,8 @@ import numpy as np
 from loligo.engine.world import World
 from loligo.gameplay.scene import GAME, PickupScene, SceneFrame
 
+ITEM_SIZE = 0.3  # metres: the rendered cube of an item
+
 
 class GameplayHandlers(StrEnum):
     """The languages the demo's handlers come in."""
@@ -32,6 +34,15 @@ class GameplayDemo:
     def attach(self, world: World) -> Callable[[float], None]:
         self.scene = PickupScene(self.characters, world.jobs, self.handlers, seed=self.seed, recorder=world.recorder)
         return lambda dt: self.frames.append(self.scene.frame(dt))
+
+    def item_centres(self, size: float = ITEM_SIZE) -> np.ndarray:
+        """World centres ``(n, 3)`` of the items still on the ground (the scene's x, y on the world's x, z), for
+        cubes ``size`` metres wide resting on the ground (:meth:`loligo.render.Renderer.set_props`)."""
+        if self.scene is None:
+            return np.zeros((0, 3))
+        c, items = self.scene.entities.components, self.scene.item_slots
+        xy = c["position"][items[c["active"][items] > 0.0]]
+        return np.stack([xy[:, 0], np.full(len(xy), size / 2), xy[:, 1]], axis=1)
 
     def summary(self) -> dict:
         """``gameplay_ms_median`` / ``_p95`` (the scene's whole frame), ``events_median``, ``islands_median``,

@@ -45,26 +45,36 @@ def record_crowd(
     backend: str = "gl",
     on_frame: Callable[[], None] | None = None,
     recorder: profiler.Recorder = profiler.recorder,
+    systems: Callable[[World], Callable[[float], object]] | None = None,
+    props: Callable[[], np.ndarray] | None = None,
 ) -> Recording:
     """Run ``frames`` frames of the crowd of :func:`loligo.engine.crowd.populate` and write ``outputs``: a
     ``.png`` gets the last frame, a ``.gif``/``.mp4`` every frame at ``fps``. Frames that no video needs are
-    not rendered. ``on_frame`` is called after each frame."""
+    not rendered. ``on_frame`` is called after each frame. ``systems`` is as in
+    :func:`loligo.engine.crowd.run_crowd` (run before each world frame); ``props`` gives the centres of the
+    cubes drawn with each rendered frame (:meth:`Renderer.set_props`: the gameplay demo's items)."""
     with World(clips, threads, recorder=recorder) as world:
         populate(world, characters, seed)
+        update = systems(world) if systems else None
         with Renderer(world, backend, size, recorder=recorder) as renderer:
-            return _record(world, renderer, outputs, max(1, frames), dt, size, fps, on_frame)
+            return _record(world, renderer, outputs, max(1, frames), dt, size, fps, on_frame, update, props)
 
 
 def _record(world: World, renderer: Renderer, outputs: Sequence[Path], frames: int, dt: float,
-            size: tuple[int, int], fps: float, on_frame: Callable[[], None] | None) -> Recording:  # fmt: skip
+            size: tuple[int, int], fps: float, on_frame: Callable[[], None] | None,
+            update: Callable[[float], object] | None, props: Callable[[], np.ndarray] | None) -> Recording:  # fmt: skip
     writers = [FrameWriter(path, size, fps) for path in outputs]
     try:
         every = any(w.kind != ".png" for w in writers)
         took, front = [], []
         for i in range(frames):
             began = perf_counter()
+            if update:
+                update(dt)
             world.frame(dt)
             if every or i == frames - 1:
+                if props:
+                    renderer.set_props(props())
                 image = renderer.render_frame()
                 took.append(perf_counter() - began)
                 front.append(renderer.times.front_end)
@@ -95,9 +105,11 @@ def check_outputs(paths: Sequence[Path], size: str) -> tuple[int, int]:
 def record_with_progress(
     progress: Progress, clips: list[CompressedClip], outputs: Sequence[Path], characters: int, frames: int,
     threads: int | None, dt: float, seed: int, size: tuple[int, int],
+    systems: Callable[[World], Callable[[float], object]] | None = None,
+    props: Callable[[], np.ndarray] | None = None,
 ) -> list[Path]:  # fmt: skip
     """:func:`record_crowd` on the GL back-end under a progress bar; returns the files written."""
     task = progress.add_task(f"rendering {characters} characters at {size[0]}x{size[1]}", total=max(1, frames))
     recording = record_crowd(clips, outputs, characters, frames, threads, dt, seed, size,
-                             on_frame=lambda: progress.advance(task))  # fmt: skip
+                             on_frame=lambda: progress.advance(task), systems=systems, props=props)  # fmt: skip
     return recording.files

@@ -35,6 +35,7 @@ MATERIALS = (
     Material("ground", "ground"),
     Material("character", "skinned"),
     Material("ghost", "skinned", translucent=True),
+    Material("prop", "skinned"),  # world-space boxes on no unit (Renderer.set_props)
 )
 MATERIAL_IDS = {m.name: i + 1 for i, m in enumerate(MATERIALS)}
 

@@ -43,6 +43,7 @@ PASSES = ("Renderer::gather", "Renderer::merge_sort", "Renderer::build_display_l
 BACKGROUND = (0.62, 0.70, 0.78, 1.0)
 LIGHT = (0.45, 0.8, 0.35)
 GROUND = (0.30, 0.30, 0.27)  # linear RGB
+PROP = (0.95, 0.75, 0.05)  # linear RGB: a gold no golden-ratio clothing hue comes close to
 CROWD_FRAMING = 0.35  # of a crowd's half width: what the default camera keeps in view at its centre
 
 
@@ -129,7 +130,11 @@ class Renderer:
         self.contexts = [RenderContext(i) for i in range(self.gather_jobs + 1)]  # 0: camera and ground
         joints = np.diff(self.table.joint_start)[scene.unit_model]
         self.unit_skin = np.concatenate([[0], np.cumsum(joints)[:-1]]).astype(np.int64)
-        self.skin = np.zeros((int(joints.sum()), 3, 4), np.float32)
+        # One identity row after the palette: props ride on it (a negative bone row reads the palette).
+        self.skin = np.zeros((int(joints.sum()) + 1, 3, 4), np.float32)
+        self.skin[-1] = np.eye(3, 4)
+        self.props = np.zeros((0, 3, 4), np.float32)
+        self.prop_color = pack_colors(np.array([PROP]))[0]
         self.unit_centre = scene.graph.unit_offsets[:-1] + self.table.centre_bone[scene.unit_model]
         self.unit_color = pack_colors(scene.unit_color)
         self.shapes = np.concatenate([self.table.shapes, np.zeros((1, 3, 4), np.float32)])  # the last: the ground
@@ -148,6 +153,15 @@ class Renderer:
         self.backend.close()
         if self._own_jobs:
             self.jobs.close()
+
+    def set_props(self, centres: np.ndarray, size: float = 0.3, color: tuple[float, float, float] = PROP) -> None:
+        """Draw a cube ``size`` metres wide at each of ``centres (n, 3)`` (world space, on no unit) in ``color``
+        (linear RGB) from the next frame on, in place of the previous props."""
+        centres = np.asarray(centres, np.float32).reshape(-1, 3)
+        self.props = np.zeros((len(centres), 3, 4), np.float32)
+        self.props[:, :, :3] = np.eye(3) * size
+        self.props[:, :, 3] = centres
+        self.prop_color = pack_colors(np.array([color]))[0]
 
     def frame_camera(self) -> Camera:
         """A camera over the units of the current frame: one or a few seen whole; a large crowd seen from
@@ -214,9 +228,17 @@ class Renderer:
         state["light"] = np.asarray(LIGHT) / np.linalg.norm(LIGHT)
         state["fog_distance"] = cam.far
         ctx.state(int(self.layout.pack(viewport=0)), state)
+        self.shapes = np.concatenate([self.table.shapes, self.props, self.shapes[-1:]])  # the last: the ground
         extent = 2.0 * cam.far
         self.shapes[-1] = [[extent, 0, 0, cam.target[0]], [0, 1, 0, 0], [0, 0, extent, cam.target[2]]]
         ground = ctx.reserve_instances(1)
         ground[0] = len(self.shapes) - 1, -1.0, pack_colors(np.array([GROUND]))[0], 0.0  # bone row unused
         key = self.layout.pack(viewport=0, layer=self.layout.layer("background"), material=MATERIAL_IDS["ground"])
         ctx.draws(key.reshape(1), GROUND_MESH, MATERIAL_IDS["ground"], np.array([ctx.num_instances - 1]), np.array([1]))
+        if len(self.props):
+            rows = ctx.reserve_instances(len(self.props))
+            rows[:, 0] = len(self.table.shapes) + np.arange(len(self.props))
+            rows[:, 1], rows[:, 2], rows[:, 3] = -len(self.skin), self.prop_color, 0.0  # -1 - (len - 1): identity
+            key = self.layout.pack(viewport=0, layer=self.layout.layer("opaque"), material=MATERIAL_IDS["prop"])
+            ctx.draws(key.reshape(1), BOX_MESH, MATERIAL_IDS["prop"], np.array([ctx.num_instances - len(rows)]),
+                      np.array([len(rows)]))  # fmt: skip
