@@ -109,3 +109,16 @@ def test_a_deep_chain_inspects_in_bounded_time_and_output(tmp_path: Path) -> Non
     assert result.returncode == 0, result.stderr
     assert time.perf_counter() - start < 60
     assert "... 9984 more bones below" in " ".join(result.stdout.split()) and len(result.stdout) < 200_000
+
+
+def test_bench_memory_measures_inspect_and_compress_per_bone_sample() -> None:
+    result = _run("bench", "memory", "--json")
+    assert result.returncode == 0, result.stderr
+    report = _strict_json(result.stdout)
+    assert report["clip"] == "01_01" and report["bones"] == 31 and report["samples"] == 2752
+    rows = {row["command"]: row for row in report["commands"]}
+    assert set(rows) == {"inspect", "compress"}
+    for row in rows.values():
+        assert row["bone_samples"] == 2752 * 31 and row["peak_bytes"] >= row["baseline_bytes"] > 0
+    # compress holds more per bone sample than inspect (raw and decoded clips, shell vertices)
+    assert rows["compress"]["bytes_per_bone_sample"] > rows["inspect"]["bytes_per_bone_sample"]

@@ -39,6 +39,7 @@ def _register() -> None:
     from loligo.cli import (  # noqa: F401
         bench_gameplay,
         bench_jobs,
+        bench_memory,
         bench_render,
         bench_runtime,
         bench_script,
