@@ -108,9 +108,15 @@ _TEXT_READERS = {
 }  # fmt: skip
 
 
-def _command(template: str, path: Path) -> list[str]:
-    words = template.replace("OUT", str(path.parent / "out")).split()
-    return [words[0], str(path), *words[1:]]
+def fuzz_once(factory: pytest.TempPathFactory, suffix: str, data: bytes, command: str) -> None:
+    """Write ``data`` as ``edited<suffix>`` in a new folder and check ``loligo COMMAND`` on it (``OUT`` in the
+    command names an output beside it)."""
+    folder = factory.mktemp(suffix.strip("."))
+    path = folder / f"edited{suffix}"
+    path.write_bytes(data)
+    words = command.replace("OUT", str(folder / "out")).split()
+    args = [words[0], str(path), *words[1:]]
+    check_run(run_loligo(*args, cwd=folder), *(Path(a) for a in args if "out." in a))
 
 
 @pytest.mark.parametrize("reader", sorted(_TEXT_READERS))
@@ -120,11 +126,7 @@ def test_edited_text_files_through_the_cli(reader: str, tmp_path_factory: pytest
     @_FUZZ
     @given(data=text_edits(source.read_bytes()), command=st.sampled_from(commands))
     def run(data: bytes, command: str) -> None:
-        folder = tmp_path_factory.mktemp(reader)
-        path = folder / f"edited{suffix}"
-        path.write_bytes(data)
-        args = _command(command, path)
-        check_run(run_loligo(*args, cwd=folder), *(Path(a) for a in args if "out." in a))
+        fuzz_once(tmp_path_factory, suffix, data, command)
 
     run()
 
@@ -135,11 +137,7 @@ def test_edited_glb_through_the_cli(tmp_path_factory: pytest.TempPathFactory) ->
     @_FUZZ
     @given(data=byte_edits(source.read_bytes()), command=st.sampled_from(["inspect --json", "convert OUT.npz"]))
     def run(data: bytes, command: str) -> None:
-        folder = tmp_path_factory.mktemp("glb")
-        path = folder / "edited.glb"
-        path.write_bytes(data)
-        args = _command(command, path)
-        check_run(run_loligo(*args, cwd=folder), *(Path(a) for a in args if "out." in a))
+        fuzz_once(tmp_path_factory, ".glb", data, command)
 
     run()
 
@@ -157,10 +155,7 @@ def test_edited_sjson_syntax_through_the_cli(tmp_path_factory: pytest.TempPathFa
         data = source.read_bytes()
         for at, token, replace in cuts:
             data = data[:at] + token.encode() + data[at + (1 if replace else 0) :]
-        folder = tmp_path_factory.mktemp("sjson")
-        path = folder / "edited.acl.sjson"
-        path.write_bytes(data)
-        check_run(run_loligo("inspect", "--json", str(path), cwd=folder))
+        fuzz_once(tmp_path_factory, ".acl.sjson", data, "inspect --json")
 
     run()
 
@@ -178,10 +173,6 @@ def test_edited_lanim_through_the_cli(lanim: bytes, tmp_path_factory: pytest.Tem
     @_FUZZ
     @given(data=byte_edits(lanim), command=st.sampled_from(["stats", "decompress -o OUT.bvh", "decompress -o OUT.npz"]))
     def run(data: bytes, command: str) -> None:
-        folder = tmp_path_factory.mktemp("lanim")
-        path = folder / "edited.lanim"
-        path.write_bytes(data)
-        args = _command(command, path)
-        check_run(run_loligo(*args, cwd=folder), *(Path(a) for a in args if "out." in a))
+        fuzz_once(tmp_path_factory, ".lanim", data, command)
 
     run()

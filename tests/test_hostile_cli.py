@@ -122,3 +122,14 @@ def test_bench_memory_measures_inspect_and_compress_per_bone_sample() -> None:
         assert row["bone_samples"] == 2752 * 31 and row["peak_bytes"] >= row["baseline_bytes"] > 0
     # compress holds more per bone sample than inspect (raw and decoded clips, shell vertices)
     assert rows["compress"]["bytes_per_bone_sample"] > rows["inspect"]["bytes_per_bone_sample"]
+
+
+def test_compressing_a_10000_level_chain_ends_in_bounded_time(tmp_path: Path) -> None:
+    """Linear per tightening round, and no rounds once they stop helping: a result or one line, in minutes at
+    most (it was hours: the levers walked every subtree, and all 40 rounds ran)."""
+    path = _chain_bvh(tmp_path / "chain.bvh", 10_000)
+    start = time.perf_counter()
+    result = _run("compress", str(path), "-o", str(tmp_path / "chain.lanim"), "--unit", "cm")
+    assert time.perf_counter() - start < 240
+    if result.returncode != 0:
+        _one_line_error(result, "could not reach an object-space error")

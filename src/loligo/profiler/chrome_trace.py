@@ -15,6 +15,7 @@ from typing import Any
 
 from loligo.errors import FormatError, LoligoError
 from loligo.io.atomic import atomic_write
+from loligo.io.json_limits import parse_json
 from loligo.profiler.recorder import Frame
 
 #: Event kinds the viewer understands; others in a loaded file are skipped.
@@ -65,6 +66,8 @@ class TraceEventWriter:
                     }
                 )
             for name, time_ns, value in track.counters:
+                if not math.isfinite(value):
+                    continue  # JSON has no NaN or infinity (the stream leaves them out too)
                 events.append(
                     {"ph": "C", "name": name, "ts": _us(time_ns - epoch), "pid": pid, "tid": tid}
                     | {"args": {"value": value}}
@@ -158,12 +161,5 @@ def load_chrome_trace(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
             data = f.read()
     except OSError as exc:
         raise FormatError(f"cannot read the file: {exc.strerror or exc}", source) from None
-    try:
-        trace = json.loads(data.decode())
-    except UnicodeDecodeError as exc:
-        raise FormatError("expected UTF-8 text", source, f"offset {exc.start}") from None
-    except json.JSONDecodeError as exc:
-        raise FormatError(f"invalid JSON: {exc.msg}", source, f"line {exc.lineno}, column {exc.colno}") from None
-    except RecursionError:
-        raise FormatError("JSON nested too deeply", source) from None
-    return check_trace_events(trace, source)
+    # The guard keeps NaN, huge integers and lone surrogates out: the viewer sends these events on as JSON.
+    return check_trace_events(parse_json(data, source), source)

@@ -19,6 +19,8 @@ from loligo.errors import CompressionError
 TARGET_MARGIN = 0.999
 TIGHTEN = 0.98
 MAX_TIGHTEN = 40
+STALL_RATIO = 0.999
+MAX_STALLED = 3
 MAX_MAGNITUDE = 1e6
 
 
@@ -107,12 +109,20 @@ def compress(
         jump_interval,
     )  # fmt: skip
     steps, sparse = search(problem, TARGET_MARGIN)
+    best, stalled = np.inf, 0
     for _ in range(MAX_TIGHTEN):
         tracks, _pose = decode_with_steps(problem, steps, sparse)
         compressed = assemble(clip, kinds, constants, tracks, **options)
         decoded = compressed.decompress()
         verts = shell_vertices(decoded.rotations, decoded.translations, decoded.scales, parents, shells)
-        if (vertex_errors(raw_vertices, verts) / bounds).max() <= TARGET_MARGIN:
+        worst = (vertex_errors(raw_vertices, verts) / bounds).max()
+        if worst <= TARGET_MARGIN:
             return compressed
+        # Finer animated tracks that no longer lower the error cannot reach the bound (the rest of the error
+        # is in the constant tracks, as down a very deep chain): say so now, not after every round.
+        stalled = stalled + 1 if worst >= best * STALL_RATIO else 0
+        if stalled >= MAX_STALLED:
+            break
+        best = min(best, worst)
         steps = steps * TIGHTEN
     raise CompressionError(f"clip {clip.name!r}: could not reach an object-space error of {error:g} m on every bone")
