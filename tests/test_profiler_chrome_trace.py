@@ -125,7 +125,7 @@ def test_nesting_check_catches_a_partial_overlap() -> None:
             r"/traceEvents/0/dur: expected a finite non-negative",
         ),
         ('[{"ph": "X", "name": "a", "ts": "1", "dur": 1}]', r"/0/ts: expected a finite number"),
-        ('[{"ph": "X", "name": "a", "ts": 1, "dur": NaN}]', r"/0/dur: expected a finite non-negative"),
+        ('[{"ph": "X", "name": "a", "ts": 1, "dur": NaN}]', r"invalid JSON: NaN is not a JSON number"),
         ('[{"ph": "M", "name": "thread_name", "args": {}}]', r"/0/args/name: expected a string"),
     ],
 )
