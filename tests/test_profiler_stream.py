@@ -202,7 +202,8 @@ def test_a_stalled_viewer_has_frames_dropped_and_counted_while_others_keep_up() 
         (stats,) = [s for s in server.client_stats() if s["peer"] == peer]
         assert dropped and 0 < dropped[-1]["frames"] <= stats["dropped"]
         after = next(i for i, r in enumerate(records) if r is dropped[-1]) + 1
-        assert records[after]["type"] == "frame" and records[after]["index"] > 60
+        # Frame 60 was published after the drops began: whether it is dropped too depends on the writer's timing.
+        assert records[after]["type"] == "frame" and records[after]["index"] >= 60
         stalled.close()
         reader.join(0)
 
