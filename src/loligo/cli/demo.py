@@ -56,6 +56,36 @@ def _clips_table(clips: list[CompressedClip], compressed_now: set[str]) -> Table
     return table
 
 
+def _print_crowd(
+    summary: dict, clips_table: Table, with_gameplay: bool, profile: Path | None, written: list[Path]
+) -> None:
+    """The run's tables (shipped clips, then the frame times) and the files written."""
+    console = wide_console()
+    console.print(clips_table)
+    table = Table(
+        title=f"crowd: {summary['characters']} characters, {summary['bones']} bones, "
+        f"{summary['frames']} frames, {summary['threads']} threads"
+    )
+    table.add_column("measure")
+    table.add_column("value", justify="right")
+    for label, key, fmt in (
+        ("frame time, median", "frame_ms_median", "{:.3f} ms"),
+        ("frame time, p95", "frame_ms_p95", "{:.3f} ms"),
+        ("AnimationPlayer::update, median", "animation_player_ms_median", "{:.3f} ms"),
+        ("SceneGraphManager::update, median", "scene_graph_ms_median", "{:.3f} ms"),
+        ("bones per second", "bones_per_second", "{:,.0f}"),
+    ):
+        table.add_row(label, "no frames" if summary[key] is None else fmt.format(summary[key]))
+    table.add_row("threads used", str(summary["threads"]))
+    for row in gameplay_rows(summary) if with_gameplay else ():
+        table.add_row(*row)
+    console.print(table)
+    if profile:
+        typer.echo(f"wrote {profile}")
+    for path in written:
+        typer.echo(f"wrote {path}")
+
+
 @app.command("demo")
 def demo(
     characters: int = typer.Option(1000, min=1, help="Characters in the crowd, each on a random shipped clip."),
@@ -122,30 +152,7 @@ def demo(
             typer.echo(f"wrote {path}", err=True)  # stdout stays one JSON object
         typer.echo(json.dumps(summary))
         return
-    console = wide_console()
-    console.print(_clips_table(clips, compressed_now))
-    table = Table(
-        title=f"crowd: {summary['characters']} characters, {summary['bones']} bones, "
-        f"{summary['frames']} frames, {summary['threads']} threads"
-    )
-    table.add_column("measure")
-    table.add_column("value", justify="right")
-    for label, key, fmt in (
-        ("frame time, median", "frame_ms_median", "{:.3f} ms"),
-        ("frame time, p95", "frame_ms_p95", "{:.3f} ms"),
-        ("AnimationPlayer::update, median", "animation_player_ms_median", "{:.3f} ms"),
-        ("SceneGraphManager::update, median", "scene_graph_ms_median", "{:.3f} ms"),
-        ("bones per second", "bones_per_second", "{:,.0f}"),
-    ):
-        table.add_row(label, "no frames" if summary[key] is None else fmt.format(summary[key]))
-    table.add_row("threads used", str(summary["threads"]))
-    for row in gameplay_rows(summary) if game else ():
-        table.add_row(*row)
-    console.print(table)
-    if profile:
-        typer.echo(f"wrote {profile}")
-    for path in written:
-        typer.echo(f"wrote {path}")
+    _print_crowd(summary, _clips_table(clips, compressed_now), game is not None, profile, written)
 
 
 @bench_app.command("crowd")
